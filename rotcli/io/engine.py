@@ -222,14 +222,14 @@ def _open_source(source):
 
 
 def check_delimiter(d: str) -> str:
-    """A usable delimiter (``"\\t"`` written out becomes a tab; ``" "`` means runs of
-    spaces), else DataError: one ASCII character that cannot be part of a number, a
-    quote, a comment mark or a line end.
+    r"""A usable delimiter (the two characters ``\t``, as typed in a shell, become a tab;
+    ``" "`` means runs of spaces), else DataError: one ASCII character that cannot be
+    part of a number, a quote, a comment mark or a line end.
 
     Examples
     --------
-    >>> check_delimiter(";"), check_delimiter("\\t")
-    (';', '\t')
+    >>> check_delimiter(";"), check_delimiter("\\t"), check_delimiter("\t")
+    (';', '\t', '\t')
     """
     if d == "\\t":
         d = "\t"
