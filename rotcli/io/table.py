@@ -18,7 +18,8 @@ Conventions
 Glossary
 --------
 PointTable
-    The columns read: ``values (n, k)``, ``ids``, physical ``lines``, ``names``.
+    The columns read: ``values (n, k)``, ``ids``, physical ``lines``, ``names``;
+    ``header``, every name of the header line (``()`` without one).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ class PointTable:
     lines: np.ndarray             # (n,) int, physical 1-based line numbers
     names: tuple[str, ...]        # labels of the k columns
     source_name: str
+    header: tuple[str, ...] = ()  # every name of the header line, () without a header
 
 
 class _Null:
@@ -153,6 +155,8 @@ def read_points(
     >>> t = read_points(io.BytesIO(b"id,x,y,z\\nA,1,2,3\\nB,4,5,6\\n"), id_column="id")
     >>> t.values.tolist(), t.ids.tolist(), t.lines.tolist(), t.names
     ([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], ['A', 'B'], [2, 3], ('x', 'y', 'z'))
+    >>> t.header
+    ('id', 'x', 'y', 'z')
     """
     name, fh, must_close = _open_source(source)
     try:
@@ -170,7 +174,8 @@ def read_points(
     if id_column is not None:
         id_arr = np.empty(len(ids), dtype=object)
         id_arr[:] = ids
-    return PointTable(values, id_arr, lines.astype(np.int64), summary.column_names, name)
+    header = tuple(eng.header_names or ()) if getattr(eng, "has_header", False) else ()
+    return PointTable(values, id_arr, lines.astype(np.int64), summary.column_names, name, header)
 
 
 def _quote(text: str, delimiter: str) -> str:

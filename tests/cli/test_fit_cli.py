@@ -29,6 +29,9 @@ TGT = T_TRUE + S_TRUE * SRC @ R_TRUE.T + NOISE
 
 
 # ------------------------------------------------------------------ helpers
+PAIRED_BY_ID = "rotcli: pairing points by the column 'id' that both files share (--by-order pairs by row order)\n"
+
+
 def write_points(path: Path, pts, *, ids=None, names=("x", "y", "z"), extra=None):
     ids = [f"P{i + 1}" for i in range(len(pts))] if ids is None else ids
     head = ["id", *names] + ([extra[0]] if extra else [])
@@ -87,7 +90,8 @@ def files(tmp_path):
 def test_text_output_recovers_the_similarity(files):
     res = invoke("fit", *files)
     assert res.exit_code == 0, res.output
-    assert res.stderr == ""
+    # both files carry the same unique ids: paired by them, and said so
+    assert res.stderr == PAIRED_BY_ID
     fields, rows = parse_text(res.stdout)
     assert set(fields) == {"opk", "units", "quat", "translation", "scale", "rmse",
                            "max_residual", "points"}
@@ -108,9 +112,11 @@ def test_text_output_recovers_the_similarity(files):
     np.testing.assert_allclose(R_q, R_TRUE, rtol=0, atol=1e-4)
     np.testing.assert_allclose(T, T_TRUE, rtol=0, atol=0.02)
     assert s == pytest.approx(S_TRUE, abs=1e-4)
-    # residuals X − (T + s·R·x), per point, by row number
+    # residuals X − (T + s·R·x), per point, by the shared id (by row number with --by-order)
     resid = TGT - (T_own + s_own * SRC @ R_own.T)
-    assert [r[0] for r in rows] == [str(i + 1) for i in range(N)]
+    assert [r[0] for r in rows] == [f"P{i + 1}" for i in range(N)]
+    _, by_order = parse_text(invoke("fit", *files, "--by-order").stdout)
+    assert [r[0] for r in by_order] == [str(i + 1) for i in range(N)]
     got = np.array([[float(v) for v in r[1:]] for r in rows])
     np.testing.assert_allclose(got[:, :3], resid, rtol=0, atol=1e-6)
     np.testing.assert_allclose(got[:, 3], np.linalg.norm(resid, axis=1), rtol=0, atol=1e-6)
@@ -151,7 +157,7 @@ def test_pair_by_id_with_shuffled_target(tmp_path):
     np.testing.assert_allclose(p["matrix"], R_own, rtol=0, atol=1e-10)
     np.testing.assert_allclose(p["translation"], T_own, rtol=0, atol=1e-6)
     # row order on the shuffled file is a different (bad) fit
-    bad = json.loads(invoke("fit", src, tgt, "--format", "json").stdout)
+    bad = json.loads(invoke("fit", src, tgt, "--by-order", "--format", "json").stdout)
     assert bad["rmse"] > 1.0
     # the residual rows carry the ids, in SOURCE order
     text = invoke("fit", src, tgt, "--id", "id")
@@ -204,7 +210,7 @@ def test_negative_weight_is_an_error(capfd, tmp_path):
     w[2] = -1
     src = write_points(tmp_path / "s.csv", SRC, extra=("w", w))
     tgt = write_points(tmp_path / "t.csv", TGT)
-    code, out, err = run(capfd, "fit", src, tgt, "--weights", "w")
+    code, out, err = run(capfd, "fit", src, tgt, "--weights", "w", "--by-order")
     assert code == 1 and out == "" and err.startswith("rotcli: error: ")
     assert len(err.splitlines()) == 1
 
@@ -212,7 +218,7 @@ def test_negative_weight_is_an_error(capfd, tmp_path):
 def test_target_columns(tmp_path):
     src = write_points(tmp_path / "s.csv", SRC)
     # numeric columns before the coordinates, names that are not defaults
-    lines = ["id,code,u,v,w"] + [f"P{i},{i * 7},{a!r},{b!r},{c!r}"
+    lines = ["id,code,u,v,w"] + [f"P{i + 1},{i * 7},{a!r},{b!r},{c!r}"
                                  for i, (a, b, c) in enumerate(TGT.tolist())]
     tgt = tmp_path / "t.csv"
     tgt.write_text("\n".join(lines) + "\n")
@@ -302,6 +308,8 @@ def _fail(capfd, *args):
     assert code == 1, err
     assert out == ""
     lines = err.splitlines()
+    if lines and lines[0] + "\n" == PAIRED_BY_ID:   # checked by the pairing tests
+        lines = lines[1:]
     assert len(lines) == 1 and lines[0].startswith("rotcli: error: "), err
     assert "Traceback" not in err
     return lines[0]
@@ -332,8 +340,11 @@ def test_coincident(capfd, tmp_path):
 def test_different_lengths(capfd, tmp_path):
     a = write_points(tmp_path / "a.csv", SRC)
     b = write_points(tmp_path / "b.csv", TGT[:-1])
-    msg = _fail(capfd, a, b)
+    msg = _fail(capfd, a, b, "--by-order")
     assert f"{N} points" in msg and f"{N - 1}" in msg
+    # without --by-order the shared ids pair them, and the id that has no partner is named
+    msg = _fail(capfd, a, b)
+    assert f"{a}:{N + 1}:" in msg and f"'P{N}'" in msg and "--by-order" in msg
 
 
 def test_ids_that_do_not_match(capfd, tmp_path):

@@ -36,6 +36,8 @@ _UNITS = click.Choice([u.value for u in AngleUnit], case_sensitive=False)
 @click.option("--id", "id_column", default=None, metavar="NAME",
               help="Pair points by this column (name or 1-based index, in both files) "
                    "instead of by row order.")
+@click.option("--by-order", is_flag=True,
+              help="Pair points by row order, even when both files share an id column.")
 @click.option("--no-scale", is_flag=True, help="Fix s = 1 (a rigid motion).")
 @click.option("--weights", "weights_column", default=None, metavar="COL",
               help="Column of SOURCE with a weight (≥ 0) for each pair.")
@@ -52,13 +54,15 @@ _UNITS = click.Choice([u.value for u in AngleUnit], case_sensitive=False)
 @precision_option
 @point_format_options
 @common_options
-def fit(source, target, id_column, no_scale, weights_column, target_columns, units,
+def fit(source, target, id_column, by_order, no_scale, weights_column, target_columns, units,
         params_out, residuals_out, fmt, precision, **kwargs):
     """Fit the similarity X ≈ T + s·R·x mapping SOURCE points onto TARGET points.
 
     Closed-form least squares (Umeyama's SVD method, equivalent to Horn's
     unit quaternions); det R = +1 always, never a reflection.  Points pair by
-    row order, or by --id.  Prints R (as ΩΦΚ in --units and as a quaternion),
+    --id; without it, by a column both files share (same name, not a
+    coordinate, unique values in both; said on stderr); else, or with
+    --by-order, by row order.  Prints R (as ΩΦΚ in --units and as a quaternion),
     T, s, the RMSE, the largest residual and each point's residual.
     """
     from dataclasses import replace
@@ -70,23 +74,37 @@ def fit(source, target, id_column, no_scale, weights_column, target_columns, uni
     if source == "-" and target == "-":
         raise click.UsageError("SOURCE and TARGET cannot both be standard input")
     _check_outputs(source, target, params_out, residuals_out)
-    if source == "-" and weights_column is not None:
-        # SOURCE is read twice (coordinates, then weights): standard input only once.
-        import io
-        import sys
-
-        source = io.BytesIO(sys.stdin.buffer.read())
-    options = point_file_options_from(kwargs)
+    if by_order and id_column is not None:
+        raise click.UsageError("--by-order and --id choose the pairing two ways: give one")
     id_spec = _one_column(id_column, "--id")
+    auto_pair = id_spec is None and not by_order
+    # A file may be read twice (coordinates, then weights or a shared id column):
+    # standard input can be read only once, so keep it in memory.
+    source = _rereadable(source, weights_column is not None or auto_pair)
+    target = _rereadable(target, auto_pair)
+    options = point_file_options_from(kwargs)
     from rotcli.cli.pointfile import report_to_stderr
 
-    src = read_points(source, options=options, dims=(3,), id_column=id_spec,
-                      report=report_to_stderr)
     tgt_options = options
     if target_columns is not None:
         tgt_options = replace(options, columns=parse_columns(target_columns))
-    tgt = read_points(target, options=tgt_options, dims=(3,), id_column=id_spec,
-                      report=report_to_stderr)
+
+    def read_both(ident, report=report_to_stderr):
+        tables = []
+        for path, opts in ((source, options), (target, tgt_options)):
+            if not isinstance(path, str):
+                path.seek(0)
+            tables.append(read_points(path, options=opts, dims=(3,), id_column=ident,
+                                      report=report))
+        return tables
+
+    src, tgt = read_both(id_spec)
+    if auto_pair:
+        shared = _shared_id(src, tgt, exclude=(weights_column,), read_both=read_both)
+        if shared is not None:
+            id_spec, src, tgt = shared
+            report_to_stderr(f"pairing points by the column {id_spec!r} that both files share "
+                             "(--by-order pairs by row order)")
     weights = None
     if weights_column is not None:
         wcol = _one_column(weights_column, "--weights")
@@ -94,7 +112,14 @@ def fit(source, target, id_column, no_scale, weights_column, target_columns, uni
             source.seek(0)
         wtab = read_points(source, options=replace(options, columns=(wcol,)), dims=(1,))
         weights = _align_by_line(wtab, src, "--weights")
-    ids, x, X, w = pair_points(src, tgt, by_id=id_spec is not None, weights=weights)
+    try:
+        ids, x, X, w = pair_points(src, tgt, by_id=id_spec is not None, weights=weights)
+    except DataError as err:
+        if id_column is not None or id_spec is None:
+            raise
+        raise DataError(f"{err.message} (paired by the shared column {id_spec!r}; --by-order "
+                        "pairs by row order)", source=err.source, line=err.line,
+                        column=err.column) from None
     try:
         result = fit_similarity(x, X, weights=w, with_scale=not no_scale)
     except DataError as err:
@@ -117,6 +142,40 @@ def _check_outputs(source, target, params_out, residuals_out) -> None:
         except DataError:
             raise DataError("-o and --residuals name the same file",
                             source=residuals_out) from None
+
+
+def _rereadable(path, needed: bool):
+    """Standard input as an in-memory file when it may be read more than once."""
+    if path != "-" or not needed:
+        return path
+    import io
+    import sys
+
+    return io.BytesIO(sys.stdin.buffer.read())
+
+
+def _shared_id(src, tgt, *, exclude, read_both):
+    """``(name, src, tgt)`` re-read with the first column both files share, or None.
+
+    A candidate is a header name present in both files (case-insensitively, in
+    SOURCE's order) that is not a coordinate column of either file (nor in
+    ``exclude``) and whose values are unique in each file.
+    """
+    coords = {str(n).lower() for n in (*src.names, *tgt.names)}
+    coords |= {str(n).lower() for n in exclude if n is not None}
+    in_target = {n.lower() for n in tgt.header}
+    seen = set()
+    for name in src.header:
+        key = name.lower()
+        if (key in coords or key not in in_target or key in seen or not key.strip()
+                or key.strip().isdigit()):   # a number would be read as a column index
+            continue
+        seen.add(key)
+        # skipped rows were reported by the first reading already
+        s2, t2 = read_both(name, report=lambda msg: None)
+        if all(len(set(t.ids.tolist())) == len(t.ids) for t in (s2, t2)):
+            return name, s2, t2
+    return None
 
 
 def _one_column(text: str | None, option: str):
