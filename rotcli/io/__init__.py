@@ -30,8 +30,11 @@ b'2.0 3.0 4.0\\n'
 """
 
 from rotcli.io.atomic import atomic_output, check_not_input, open_output
-from rotcli.io.engine import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, ColumnEdit, PointFileOptions, RowResult,
-                              Summary, check_delimiter, process_points, source_name)
+from rotcli.io.engine import process_points, run_points
+from rotcli.io.layout import Layout
+from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, ColumnEdit,
+                               PointFileOptions, RowResult, Summary, check_delimiter, source_name)
+from rotcli.io.sink import ChunkOut, ChunkRows, PointSink, TransformSink
 from rotcli.io.numtext import format_numbers, is_number, parse_number, parse_numbers
 from rotcli.io.table import PointTable, read_points, write_table
 
@@ -41,6 +44,12 @@ __all__ = [
     "RowResult",
     "Summary",
     "process_points",
+    "run_points",
+    "PointSink",
+    "TransformSink",
+    "ChunkRows",
+    "ChunkOut",
+    "Layout",
     "source_name",
     "check_delimiter",
     "read_points",

@@ -39,7 +39,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["parse_number", "parse_numbers", "format_numbers", "is_number", "OutOfRange"]
+__all__ = ["parse_number", "parse_numbers", "format_numbers", "format_matrix", "format_python",
+           "parse_spans", "unaligned_words", "is_number", "OutOfRange", "PAD"]
 
 _DIGITS_MAX = 15  # 10**15 < 2**53: every such mantissa is an exact double
 _P10 = 10.0 ** np.arange(23)  # 10**0 .. 10**22 are exact doubles
@@ -214,7 +215,7 @@ def parse_numbers(texts: Sequence[str | bytes], decimal_comma: bool = False) -> 
     return values
 
 
-def _format_python(values: list[float], precision: int | None) -> list[str]:
+def format_python(values: list[float], precision: int | None) -> list[str]:
     if precision is None:
         return list(map(repr, values))
     fmt = f"%.{precision}f"
@@ -282,7 +283,7 @@ def _format_fixed(values: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
     g_frac = -(-p // 4)
     width = 1 + 4 * g_int + (1 + p if p > 0 else 0)   # sign slot, digits, '.', decimals
     slow = np.flatnonzero(~fast)
-    slow_texts = _format_python(values[slow].tolist(), p) if len(slow) else []
+    slow_texts = format_python(values[slow].tolist(), p) if len(slow) else []
     if slow_texts:
         width = max(width, max(map(len, slow_texts)))
     m = np.zeros((n, width), np.uint8)

@@ -31,12 +31,13 @@ import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.atomic import open_output
-from rotcli.io.engine import (DEFAULT_COLUMNS, ColumnEdit, PointFileOptions, Summary, _Engine,
-                              _open_source)
+from rotcli.io.engine import run_points
+from rotcli.io.records import DEFAULT_COLUMNS, PointFileOptions, source_name
+from rotcli.io.sink import ChunkOut, ChunkRows, PointSink
 from rotcli.io.lines import column_number, column_position, unquote
 from rotcli.io.numtext import format_numbers
 
-__all__ = ["PointTable", "read_points", "write_table"]
+__all__ = ["PointTable", "CollectSink", "read_points", "write_table"]
 
 
 @dataclass
@@ -63,65 +64,47 @@ class _Null:
         return len(data)
 
 
-class _Collector(_Engine):
-    """The engine's prologue and reference parser, collecting instead of writing."""
+class CollectSink(PointSink):
+    """Rows gathered in memory instead of written (``read_points``): the values,
+    line numbers and, with ``id_column``, the id texts."""
 
-    def __init__(self, *args, id_column=None, **kw):
-        super().__init__(*args, **kw)
+    def __init__(self, name: str, id_column=None):
+        self.name = name
         self.id_column = id_column
         self.id_pos = None
+        self.values, self.lines, self.ids = [], [], []
+        self.k = 0
 
-    def _columns_known(self) -> None:
+    def extra_columns(self, header_names):
         if self.id_column is None:
-            return
+            return ()
         c = column_number(self.id_column, "--id")
-        names = self.header_names or []
+        names = header_names or ()
         if isinstance(c, str) and not names:
             raise DataError(f"id column {c!r} needs a header line (or give its number)",
                             source=self.name)
         self.id_pos = column_position(c, names, source=self.name, line=None)
         label = names[self.id_pos] if self.id_pos < len(names) else c
-        self.extra_columns = [(self.id_pos, label)]
+        return ((self.id_pos, label),)
 
-    def _stream(self, reader, rest, lineno, out, consumed, labels) -> Summary:
-        vals, lines, ids = [], [], []
-        skipped = 0
-        for chunk in self._chunks(reader, rest):
-            parsed = self._fast_parse(chunk) if self.path != "slow" else None
-            if parsed == "empty":
-                lineno += chunk.count(b"\n")
-                continue
-            if parsed is not None:   # the engine's vectorised path
-                _, _, _, dl, _, starts, ends, v, _ = parsed
-                vals.append(v)
-                lines.append(lineno + dl)
-                if self.id_pos is not None:
-                    a, b = starts[self.id_pos].tolist(), ends[self.id_pos].tolist()
-                    # the same text as the reference path below: quotes off, spaces stripped
-                    ids += [unquote(chunk[i:j]).decode("utf-8", "surrogateescape")
-                            for i, j in zip(a, b)]
-                lineno += chunk.count(b"\n")
-                consumed += len(chunk)
-                if self.progress is not None:
-                    self.progress(consumed)
-                continue
-            _, rows, v, ln, events = self._parse_slow(chunk, lineno)
-            lineno += chunk.count(b"\n")
-            for _, msg in sorted(events, key=lambda e: e[0]):
-                self.report(msg)
-            skipped += len(events)
-            vals.append(np.array(v, dtype=np.float64).reshape(len(v), self.k))
-            lines.append(np.array(ln, dtype=np.int64))
-            if self.id_pos is not None:
-                for content, fields, _ in rows:
-                    f = fields[self.id_pos]
-                    ids.append(unquote(content[f[0]:f[1]]).decode("utf-8", "surrogateescape"))
-            consumed += len(chunk)
-            if self.progress is not None:
-                self.progress(consumed)
-        values = np.concatenate(vals) if vals else np.empty((0, self.k))
-        self.result = (values, np.concatenate(lines) if lines else np.empty(0, np.int64), ids)
-        return Summary(len(values), skipped, 0, self.k, labels)
+    def start(self, layout) -> None:
+        self.k = layout.k
+
+    def chunk(self, rows: ChunkRows) -> ChunkOut:
+        ids = None
+        if self.id_pos is not None:
+            # quotes off, spaces stripped: the same text on every path
+            ids = [unquote(t).decode("utf-8", "surrogateescape")
+                   for t in rows.field_texts(self.id_pos)]
+        return ChunkOut(b"", len(rows.values), rows.events, [], rows.path,
+                        payload=(rows.values, rows.lines, ids))
+
+    def emit(self, out: ChunkOut) -> None:
+        values, lines, ids = out.payload
+        self.values.append(values)
+        self.lines.append(lines)
+        if ids is not None:
+            self.ids += ids
 
 
 def read_points(
@@ -158,18 +141,17 @@ def read_points(
     >>> t.header
     ('id', 'x', 'y', 'z')
     """
-    name, fh, must_close = _open_source(source)
-    try:
-        eng = _Collector(name, None, options, ColumnEdit(), default_columns, dims, report,
-                         progress, None, _path, _chunk_size, None, id_column=id_column)
-        summary = eng.run(fh, _Null())
-    finally:
-        if must_close:
-            fh.close()
+    name = source_name(source)
+    sink = CollectSink(name, id_column)
+    summary = run_points(source, _Null(), sink, options=options, default_columns=default_columns,
+                         dims=dims, report=report, progress=progress, _path=_path,
+                         _chunk_size=_chunk_size)
     # No data line at all: the columns were never resolved; give (0, k) for the
     # smallest allowed k so that callers see an empty table of the right shape.
     k = summary.n_columns_read or min(dims)
-    values, lines, ids = getattr(eng, "result", (np.empty((0, k)), np.empty(0, np.int64), []))
+    values = np.concatenate(sink.values) if sink.values else np.empty((0, k))
+    lines = np.concatenate(sink.lines) if sink.lines else np.empty(0, np.int64)
+    ids = sink.ids
     id_arr = None
     if id_column is not None:
         id_arr = np.empty(len(ids), dtype=object)

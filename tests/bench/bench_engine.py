@@ -157,8 +157,9 @@ def compare_with_cct(rot_out: str, cct_out: str) -> tuple[int, int, float]:
 def profile(src: str, dst: str) -> list[tuple[str, float]]:
     """Wall time of rotcli's stages, by wrapping the engine's internal functions."""
     sys.path.insert(0, ROOT)
-    import rotcli.io.engine as eng
+    import rotcli.io.layout as lay
     import rotcli.io.numtext as nt
+    import rotcli.io.vectorized as eng
     from rotcli.io import PointFileOptions, process_points
 
     times: dict[str, float] = {}
@@ -172,16 +173,17 @@ def profile(src: str, dst: str) -> list[tuple[str, float]]:
                 times[name] = times.get(name, 0.0) + time.perf_counter() - t0
         return wrapper
 
-    saved = (eng.parse_spans, eng.format_matrix, eng._assemble_rows, eng._gather,
-             eng._Reader.read, eng._Engine._fast)
+    saved = (eng.parse_spans, eng.format_matrix, eng.assemble_rows, eng.gather,
+             lay.Reader.read, eng.NumpyPath.parse, eng.NumpyRows.rewrite)
     r = rotation()
     rt = r.T.copy()
     eng.parse_spans = timed("parse", nt.parse_spans)
     eng.format_matrix = timed("format", nt.format_matrix)
-    eng._assemble_rows = timed("assemble output", saved[2])
-    eng._gather = timed("assemble output", saved[3])
-    eng._Reader.read = timed("read", saved[4])
-    eng._Engine._fast = timed("chunk total", saved[5])
+    eng.assemble_rows = timed("assemble output", saved[2])
+    eng.gather = timed("assemble output", saved[3])
+    lay.Reader.read = timed("read", saved[4])
+    eng.NumpyPath.parse = timed("chunk total", saved[5])
+    eng.NumpyRows.rewrite = timed("chunk total", saved[6])
 
     class TimedOut:
         def __init__(self, fh):
@@ -199,10 +201,10 @@ def profile(src: str, dst: str) -> list[tuple[str, float]]:
         with open(dst, "wb") as fh:
             # one thread, so that the stage times add up to the total
             process_points(src, TimedOut(fh), tf, options=PointFileOptions(precision=3),
-                           _workers=0)
+                           _workers=0, _path="numpy")
     finally:
-        (eng.parse_spans, eng.format_matrix, eng._assemble_rows, eng._gather,
-         eng._Reader.read, eng._Engine._fast) = saved
+        (eng.parse_spans, eng.format_matrix, eng.assemble_rows, eng.gather,
+         lay.Reader.read, eng.NumpyPath.parse, eng.NumpyRows.rewrite) = saved
     total = time.perf_counter() - t0
     chunk = times.pop("chunk total", 0.0)
     inner = sum(times.get(k, 0.0) for k in ("parse", "format", "assemble output", "transform"))

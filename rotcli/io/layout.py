@@ -1,0 +1,240 @@
+"""The layout of a point file: what the prologue sniffed, decided once per file.
+
+Conventions
+-----------
+- The prologue reads the BOM, the leading comment/blank lines and the first
+  data lines (:data:`PROLOGUE` bytes), sniffs the delimiter and the header and
+  resolves the columns (rules of :mod:`rotcli.io.lines`).  The result is one
+  frozen :class:`Layout` that every path and sink reads; nothing re-derives it.
+- The row-length rule lives here, once: a data line must have field
+  :attr:`Layout.need` (0-based), the last of the coordinate and extra columns;
+  :meth:`Layout.missing` names the first column a shorter line lacks.
+- The head (BOM, leading comments, header, renamed when columns are replaced
+  or added) is returned, not written: the engine writes it with the first
+  chunk that passed, so an error leaves standard output empty.
+
+Glossary
+--------
+extra columns
+    Other fields a data line must have, e.g. the id column of ``read_points``.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from rotcli.errors import DataError
+from rotcli.io.lines import Unterminated, is_blank, is_comment, resolve_columns, sniff_delimiter, split_line
+from rotcli.io.plan import EditPlan
+from rotcli.io.records import ColumnEdit, PointFileOptions, check_delimiter
+
+__all__ = ["Layout", "Prologue", "read_prologue", "Reader", "PROLOGUE"]
+
+PROLOGUE = 1 << 16   # bytes looked at for sniffing (the first data lines)
+_SAMPLE_LINES = 50
+_BOM = b"\xef\xbb\xbf"
+DECIMAL_COMMA_LIKE = re.compile(rb"[+-]?[0-9]*,[0-9]+")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A point file's delimiter, header and columns, and the rules of its data lines.
+
+    Examples
+    --------
+    >>> lay = Layout("p.csv", b",", PointFileOptions(), True, ("id", "x", "y", "z"),
+    ...              (1, 2, 3), ("x", "y", "z"), ColumnEdit())
+    >>> lay.need, lay.k, lay.edited, lay.missing(2)
+    (3, 3, (1, 2, 3), 'y')
+    """
+
+    source: str                                  #: name for messages (path or ``<stdin>``)
+    delimiter: bytes | None                      #: one byte, or None: runs of spaces/tabs
+    options: PointFileOptions
+    has_header: bool
+    header_names: tuple[str, ...] | None         #: decoded header fields, when there is a header
+    columns: tuple[int, ...]                     #: 0-based positions of the k coordinate fields
+    labels: tuple                                #: their names (header) or 1-based numbers
+    edit: ColumnEdit
+    extra: tuple[tuple[int, str | int], ...] = ()   #: (position, label) of other needed fields
+
+    @property
+    def k(self) -> int:
+        """Number of coordinate fields given to the transform."""
+        return len(self.columns)
+
+    @property
+    def edited(self) -> tuple[int, ...]:
+        """The fields rewritten (the coordinate fields but the ``edit.context`` last)."""
+        return self.columns[:self.k - self.edit.context]
+
+    @property
+    def sep(self) -> bytes:
+        """Separator written between inserted values."""
+        return self.delimiter if self.delimiter is not None else b" "
+
+    @property
+    def need(self) -> int:
+        """The last field (0-based) a data line must have."""
+        return max(list(self.columns) + [j for j, _ in self.extra])
+
+    def missing(self, nfields: int):
+        """Label of the first needed column beyond a line of ``nfields`` fields."""
+        cols = list(zip(self.columns, self.labels)) + list(self.extra)
+        return next(lab for j, lab in cols if j >= nfields)
+
+    @functools.cached_property
+    def plan(self) -> EditPlan:
+        """The one edit plan of the data lines (and of the header)."""
+        return EditPlan(self.edit.mode, self.edited, self.sep)
+
+    def fail(self, message: str, line: int, column=None) -> tuple[int, str]:
+        """A bad row: raise DataError, or with ``skip_invalid`` its ``(line, report)``."""
+        err = DataError(message, source=self.source, line=line, column=column)
+        if not self.options.skip_invalid:
+            raise err
+        return (line, f"skipped: {err}")
+
+
+class Reader:
+    """A binary file read in pieces, remembering end of file."""
+
+    def __init__(self, fh):
+        self.fh = fh
+        self.eof = False
+
+    def read(self, n: int) -> bytes:
+        if self.eof:
+            return b""
+        data = self.fh.read(n)
+        if not data:
+            self.eof = True
+        return data
+
+
+@dataclass
+class Prologue:
+    """What :func:`read_prologue` found: ``layout`` (None when no column could be
+    resolved), the ``head`` bytes to write first, the unread ``rest`` of the buffer,
+    the line number of its first line and the bytes consumed."""
+
+    layout: Layout | None
+    head: bytes
+    rest: bytes
+    lineno: int
+    consumed: int
+
+
+def _delimiter_byte(options: PointFileOptions, name: str, samples) -> bytes | None:
+    d = options.delimiter
+    if d is None:
+        if name.lower().endswith(".tsv"):
+            d = "\t"
+        else:
+            return sniff_delimiter(samples, options.decimal_comma)
+    d = check_delimiter(d)
+    if d == " ":
+        return None
+    if d == "," and options.decimal_comma:
+        raise DataError("',' cannot be the delimiter of a decimal-comma file (use ';')",
+                        source="--delimiter")
+    return d.encode()
+
+
+def _content(raw: bytes) -> bytes:
+    raw = raw.rstrip(b"\n")
+    return raw[:-1] if raw.endswith(b"\r") else raw
+
+
+def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: ColumnEdit, *,
+                  default_columns: Sequence[Sequence[str]], dims: Sequence[int],
+                  numeric_fallback: bool = True,
+                  extra_columns: Callable[[tuple[str, ...] | None], Sequence] | None = None,
+                  ) -> Prologue:
+    """Read up to the first data line and decide the :class:`Layout`.
+
+    ``extra_columns(header_names)`` gives the (position, label) of other fields
+    the data lines must have (a sink's, e.g. an id column).
+    """
+    buf = b""
+    while len(buf) < PROLOGUE and not reader.eof:
+        buf += reader.read(PROLOGUE)
+    pos, lineno, head = 0, 1, []
+    if buf.startswith(_BOM):
+        head.append(_BOM)
+        pos = 3
+    while True:   # leading comment and blank lines
+        while pos >= len(buf) and not reader.eof:
+            buf += reader.read(PROLOGUE)
+        if pos >= len(buf):   # only comments and blank lines
+            return Prologue(None, b"".join(head), b"", lineno, len(buf))
+        while True:
+            e = buf.find(b"\n", pos)
+            if e >= 0 or reader.eof:
+                end = e + 1 if e >= 0 else len(buf)
+                break
+            buf += reader.read(PROLOGUE)
+        content = _content(buf[pos:end])
+        if not (is_comment(content) or is_blank(content)):
+            break
+        head.append(buf[pos:end])
+        pos, lineno = end, lineno + 1
+    cand, cand_pos, cand_end, cand_line = content, pos, end, lineno
+    # the first data lines, for the delimiter and the numeric columns
+    samples, sample_lines, p, ln = [cand], [cand_line], cand_end, cand_line + 1
+    while len(samples) < _SAMPLE_LINES and p < len(buf):
+        e = buf.find(b"\n", p)
+        if e < 0 and not reader.eof:
+            break
+        end = len(buf) if e < 0 else e + 1
+        c = _content(buf[p:end])
+        if not (is_comment(c) or is_blank(c)):
+            samples.append(c)
+            sample_lines.append(ln)
+        p, ln = end, ln + 1
+    delim = _delimiter_byte(options, name, samples)
+
+    def split(c, line):
+        try:
+            return split_line(c, delim)
+        except Unterminated:
+            raise DataError("unterminated quoted field", source=name, line=line) from None
+
+    cand_fields = split(cand, cand_line)
+    next_data = None
+    if len(samples) > 1:
+        next_data = (samples[1], split(samples[1], sample_lines[1]), sample_lines[1])
+    has_header, sel, labels, hnames = resolve_columns(
+        cand, cand_fields, next_data, header=options.header, columns=options.columns,
+        default_columns=default_columns, dims=dims, decimal_comma=options.decimal_comma,
+        source=name, cand_line=cand_line, numeric_fallback=numeric_fallback)
+    if sel is not None and not 0 <= edit.context < len(sel):
+        raise ValueError(f"ColumnEdit.context={edit.context} needs more than that many "
+                         f"selected columns, got {len(sel)}")
+    layout = None
+    if sel is not None:
+        hn = tuple(hnames) if hnames is not None else None
+        layout = Layout(name, delim, options, has_header, hn, tuple(sel),
+                        tuple(lab if has_header else int(lab) for lab in labels), edit)
+        if extra_columns is not None:
+            layout = Layout(name, delim, options, has_header, hn, layout.columns, layout.labels,
+                            edit, tuple(extra_columns(hn)))
+    if has_header:
+        if sel is not None and edit.mode != "inplace":
+            if edit.new_names is None:
+                raise ValueError("ColumnEdit.new_names is required for a file with a header")
+            if max(sel) >= len(cand_fields):
+                raise DataError(f"the header has {len(cand_fields)} fields, column {max(sel) + 1}"
+                                " is beyond it", source=name, line=cand_line)
+            new = [n.encode("utf-8") for n in edit.new_names]
+            term = buf[cand_pos + len(cand):cand_end]
+            head.append(layout.plan.edit_line(cand, cand_fields, new) + term)
+        else:
+            head.append(buf[cand_pos:cand_end])
+        pos, lineno = cand_end, cand_line + 1
+    else:
+        pos, lineno = cand_pos, cand_line
+    return Prologue(layout, b"".join(head), buf[pos:], lineno, pos)
