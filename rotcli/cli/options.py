@@ -70,8 +70,8 @@ def units_options(func):
     """``--units`` (angles read and written) and ``--out-units`` (written, if different)."""
     return _compose(
         click.option("--units", "units", type=_UNITS, default="deg", show_default=True,
-                     help="Angle unit of the angles read (and written): deg, rad or gon "
-                          "(400 per turn)."),
+                     help="Angle unit of the angles read (and written): deg, rad, gon "
+                          "(400 per turn), arcsec or mgon."),
         click.option("--out-units", "out_units", type=_UNITS, default=None,
                      help="Angle unit of the angles written (default: --units)."),
     )(func)

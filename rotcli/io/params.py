@@ -87,7 +87,8 @@ class Params:
         try:
             units = AngleUnit(units)
         except ValueError:
-            raise DataError(f"'units' must be deg, rad or gon, got {units!r}", source=source) from None
+            raise DataError("'units' must be one of " + ", ".join(u.value for u in AngleUnit)
+                            + f", got {units!r}", source=source) from None
         _agree(rotation, data, units, source)
         extras = {k: data[k] for k in _IGNORED if k in data}
         return cls(Similarity(rotation, translation, float(scale)), extras)

@@ -1,10 +1,14 @@
-"""Angle units: the one place that knows how many degrees, radians or gon make a turn.
+"""Angle units: the one place that knows how many degrees, radians, gon, arc
+seconds or milligon make a turn (one conversion table, :data:`HALF_TURN`).
 
 Conventions
 -----------
 - ``deg``: 360 per full turn (the default everywhere in rotcli).
 - ``rad``: 2π per full turn.
 - ``gon``: 400 per full turn (grad; common in European surveying).
+- ``arcsec``: 1 296 000 per full turn (3600 per degree; datum rotations,
+  PROJ's ``+rx``/``+ry``/``+rz``/``+theta``).
+- ``mgon``: 400 000 per full turn (1/1000 gon; datum rotations in gon countries).
 
 Internally every angle is in radians; units are applied only where angles
 enter (parsing) or leave (writing).
@@ -14,7 +18,7 @@ Glossary
 unit
     An :class:`AngleUnit` or its text value ``"deg" | "rad" | "gon"``.
 half_turn
-    The value of π radians in a unit: 180, π or 200.
+    The value of π radians in a unit: 180, π, 200, 648 000 or 200 000.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import math
 
 import numpy as np
 
-__all__ = ["AngleUnit", "to_radians", "from_radians", "wrap_half_open"]
+__all__ = ["AngleUnit", "HALF_TURN", "to_radians", "from_radians", "wrap_half_open"]
 
 
 class AngleUnit(str, enum.Enum):
@@ -34,29 +38,36 @@ class AngleUnit(str, enum.Enum):
     --------
     >>> AngleUnit("gon").half_turn
     200.0
+    >>> AngleUnit("arcsec").half_turn
+    648000.0
     """
 
     DEG = "deg"
     RAD = "rad"
     GON = "gon"
+    ARCSEC = "arcsec"
+    MGON = "mgon"
 
     @property
     def half_turn(self) -> float:
         """The value of π radians in this unit."""
-        return _HALF_TURN[self]
+        return HALF_TURN[self]
 
     def __str__(self) -> str:  # so that f"{unit}" prints "deg", not "AngleUnit.DEG"
         return self.value
 
 
-_HALF_TURN = {AngleUnit.DEG: 180.0, AngleUnit.RAD: math.pi, AngleUnit.GON: 200.0}
+#: The value of π radians in each unit: the one conversion table.
+HALF_TURN = {AngleUnit.DEG: 180.0, AngleUnit.RAD: math.pi, AngleUnit.GON: 200.0,
+             AngleUnit.ARCSEC: 648000.0, AngleUnit.MGON: 200000.0}
 
 
 def _unit(unit: AngleUnit | str) -> AngleUnit:
     try:
         return AngleUnit(unit)
     except ValueError:
-        raise ValueError(f"unknown angle unit {unit!r}: expected one of deg, rad, gon") from None
+        raise ValueError(f"unknown angle unit {unit!r}: expected one of "
+                         + ", ".join(u.value for u in AngleUnit)) from None
 
 
 def to_radians(values, unit: AngleUnit | str = AngleUnit.DEG) -> np.ndarray:
@@ -65,6 +76,8 @@ def to_radians(values, unit: AngleUnit | str = AngleUnit.DEG) -> np.ndarray:
     Examples
     --------
     >>> float(to_radians(100.0, "gon")) == math.pi / 2
+    True
+    >>> float(to_radians(3600.0, "arcsec")) == float(to_radians(1.0, "deg"))
     True
     """
     unit = _unit(unit)
@@ -82,6 +95,8 @@ def from_radians(values, unit: AngleUnit | str = AngleUnit.DEG) -> np.ndarray:
     --------
     >>> float(from_radians(math.pi / 2, "deg"))
     90.0
+    >>> float(from_radians(math.pi / 2, "mgon"))
+    100000.0
     """
     unit = _unit(unit)
     values = np.asarray(values, dtype=np.float64)
