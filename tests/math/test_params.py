@@ -181,7 +181,7 @@ def test_disagreeing_forms_are_errors(tmp_path, capsys, extra, key):
     (_base(scale=0.0), "'scale' must be positive"),
     (_base(scale=-2.0), "'scale' must be positive"),
     (_base(translation=[1, 2]), "'translation': expected shape"),
-    (_base(units="grad"), "'units' must be deg, rad or gon"),
+    (_base(units="grad"), "'units' must be one of deg, rad, gon, arcsec, mgon"),
     (_base(quaternion=[0.0, 0.0, 0.0, 0.0]), "zero quaternion"),
     ([1, 2, 3], "one JSON object"),
 ])
