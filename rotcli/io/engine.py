@@ -27,6 +27,8 @@ Conventions
   summary line per reason, ``warning: <source>: <reason> on N rows in total``.
   Report lines name their kind first, like the CLI's errors:
   ``warning: pts.csv:17: <reason>``, ``skipped: pts.csv:17: <message>``.
+  A notice (``RowResult.notices``) is reported once per file and reason, after
+  the last chunk: ``warning: pts.csv:17: <reason> (N rows, this the first)``.
 
 Glossary
 --------
@@ -148,6 +150,7 @@ class _Run:
         """Write every chunk; returns (rows, skipped, warned)."""
         rows = skipped = warned = 0
         warn_counts: dict[str, int] = {}
+        notices: dict[str, list[int]] = {}   # reason -> [first line, count]
         pending: deque = deque()
 
         def emit(item):
@@ -160,6 +163,8 @@ class _Run:
                     events.append((ln, f"warning: {self.name}:{ln}: {reason}"))
                 warned += 1
                 warn_counts[reason] = warn_counts.get(reason, 0) + 1
+            for reason, first, count in res.notices:   # chunks come in file order
+                notices.setdefault(reason, [first, 0])[1] += count
             events.sort(key=lambda e: e[0])
             if head is not None:
                 out.write(head)
@@ -207,6 +212,9 @@ class _Run:
         if warned > WARN_LIMIT:
             for reason, count in warn_counts.items():
                 self.report(f"warning: {self.name}: {reason} on {count} rows in total")
+        for reason, (first, count) in notices.items():
+            self.report(f"warning: {self.name}:{first}: {reason} "
+                        f"({count} row{'s' if count != 1 else ''}, this the first)")
         return rows, skipped, warned
 
     def _executor(self, *, big: bool):

@@ -9,7 +9,8 @@ Conventions
   (case-insensitive), else the first numeric columns (SPEC §3).
 - Messages name a source by its path, or ``<stdin>``.
 - The first :data:`WARN_LIMIT` warned rows are reported one by one, then one
-  count per reason.
+  count per reason; a notice (``RowResult.notices``) once per file and reason,
+  with its count and first line.
 """
 
 from __future__ import annotations
@@ -97,6 +98,10 @@ class RowResult:
     invalid_reason: str | Sequence[str] = "invalid row"
     #: Rows that are written but warned about: (mask (n,) bool, reason) pairs.
     warnings: Sequence[tuple[np.ndarray, str]] = ()
+    #: Rows warned about once per file, after the last chunk, with their count and the
+    #: first one's line (``warning: <source>:<line>: <reason> (N rows, this the first)``):
+    #: (mask (n,) bool, reason) pairs, e.g. points outside a CRS's area of use.
+    notices: Sequence[tuple[np.ndarray, str]] = ()
 
 
 @dataclass

@@ -94,7 +94,8 @@ class ChunkOut:
     ``data`` (buffer protocol) is written to the output; ``rows`` counts the
     rows written; ``events`` are ``(line, message)`` reports; ``warn_lines``
     ``(line, reason)`` warned rows (the engine limits and counts them);
-    ``payload`` goes to :meth:`PointSink.emit`.
+    ``notices`` ``(reason, first line, count)`` (the engine reports each reason
+    once per file); ``payload`` goes to :meth:`PointSink.emit`.
     """
 
     data: object
@@ -103,6 +104,7 @@ class ChunkOut:
     warn_lines: list = field(default_factory=list)
     path: str = "reference"
     payload: object = None
+    notices: list = field(default_factory=list)
 
     @property
     def skipped(self) -> int:
@@ -145,19 +147,20 @@ class TransformSink(PointSink):
     def chunk(self, rows: ChunkRows) -> ChunkOut:
         if len(rows.values) == 0:   # only passthrough lines: no transform call
             return ChunkOut(rows.rewrite(np.empty((0, 0))), 0, rows.events, [], rows.path)
-        vals, keep, events, warn_lines = self.apply(rows.values, rows.lines)
+        vals, keep, events, warn_lines, notices = self.apply(rows.values, rows.lines)
         data = rows.rewrite(vals, None if keep.all() else keep)
         return ChunkOut(data, int(keep.sum()), rows.events + events, warn_lines,
-                        rows.path)
+                        rows.path, notices=notices)
 
     def apply(self, values: np.ndarray, lines: np.ndarray):
-        """Run the transform: ``(out (n, m), keep mask, events, warn_lines)``."""
+        """Run the transform: ``(out (n, m), keep mask, events, warn_lines, notices)``."""
         lay = self.layout
         n = len(values)
         res = self.transform(values)
-        invalid, reason, warnings = None, "invalid row", ()
+        invalid, reason, warnings, notes = None, "invalid row", (), ()
         if isinstance(res, RowResult):
             invalid, reason, warnings = res.invalid, res.invalid_reason, res.warnings
+            notes = res.notices
             res = res.values
         vals = np.asarray(res, dtype=np.float64)
         if vals.ndim == 1:
@@ -183,4 +186,9 @@ class TransformSink(PointSink):
             w = np.asarray(mask, bool) & keep
             warn_lines.extend((ln, why_warn) for ln in lines[w].tolist())
         warn_lines.sort(key=lambda item: item[0])
-        return vals, keep, events, warn_lines
+        notices = []
+        for mask, why_note in notes:
+            w = np.flatnonzero(np.asarray(mask, bool) & keep)
+            if len(w):
+                notices.append((why_note, int(lines[w[0]]), len(w)))
+        return vals, keep, events, warn_lines, notices
