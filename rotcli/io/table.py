@@ -74,6 +74,7 @@ class CollectSink(PointSink):
         self.id_pos = None
         self.values, self.lines, self.ids = [], [], []
         self.k = 0
+        self.header: tuple[str, ...] = ()
 
     def extra_columns(self, header_names):
         if self.id_column is None:
@@ -89,6 +90,7 @@ class CollectSink(PointSink):
 
     def start(self, layout) -> None:
         self.k = layout.k
+        self.header = tuple(layout.header_names or ()) if layout.has_header else ()
 
     def chunk(self, rows: ChunkRows) -> ChunkOut:
         ids = None
@@ -156,8 +158,8 @@ def read_points(
     if id_column is not None:
         id_arr = np.empty(len(ids), dtype=object)
         id_arr[:] = ids
-    header = tuple(eng.header_names or ()) if getattr(eng, "has_header", False) else ()
-    return PointTable(values, id_arr, lines.astype(np.int64), summary.column_names, name, header)
+    return PointTable(values, id_arr, lines.astype(np.int64), summary.column_names, name,
+                      sink.header)
 
 
 def _quote(text: str, delimiter: str) -> str:
