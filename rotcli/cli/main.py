@@ -21,7 +21,7 @@ import click
 from rotcli import __version__
 from rotcli.errors import DataError
 
-__all__ = ["cli", "main"]
+__all__ = ["cli", "main", "error_text"]
 
 # name -> (module, attribute, one-line help shown by `rotcli --help`)
 COMMANDS = {
@@ -111,7 +111,7 @@ def _quiet_stdout() -> None:
         pass
 
 
-def _error_text(err: BaseException) -> str:
+def error_text(err: BaseException) -> str:
     """The one line after ``rotcli: error:`` for the errors that mean bad data (exit 1)."""
     if isinstance(err, OSError):
         where = f"{err.filename}: " if getattr(err, "filename", None) else ""
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         except (DataError, OSError, MemoryError) as err:
             if debug:
                 raise
-            click.echo(f"rotcli: error: {_error_text(err)}", err=True)
+            click.echo(f"rotcli: error: {error_text(err)}", err=True)
             return 1
 
 

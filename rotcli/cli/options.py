@@ -33,6 +33,7 @@ __all__ = [
     "transform_options",
     "format_option",
     "point_file_options",
+    "many_files_options",
     "point_format_options",
     "precision_option",
     "point_file_options_from",
@@ -290,3 +291,38 @@ def orientation_from_options(kwargs: dict, *, extra=None):
 
 def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
+
+
+def many_files_options(func):
+    """Point-file options for several inputs (SPEC §8): ``FILE...`` (or a quoted glob),
+    ``-o``, ``--out-dir``, ``--suffix``, ``-j``, ``--scheduler``, ``--format``,
+    ``--las-scale``, ``--las-offset``, plus ``--precision`` and :func:`point_format_options`."""
+    return _compose(
+        click.argument("files", nargs=-1, type=click.Path(allow_dash=True)),
+        click.option("-o", "--output", default=None, type=click.Path(allow_dash=True,
+                     dir_okay=False), help="Output file for one input ('-' for standard output, "
+                     "the default). Written to a temporary file and renamed at the end."),
+        click.option("--out-dir", default=None, type=click.Path(file_okay=False),
+                     metavar="DIR", help="Write each output into DIR under its input's name "
+                     "(created if missing); needed for several inputs."),
+        click.option("--suffix", default="", metavar="TEXT",
+                     help="With --out-dir: insert TEXT before the extension (tile.csv -> "
+                          "tile_grid.csv with --suffix _grid)."),
+        click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, metavar="N",
+                     help="Worker processes for several inputs (default: the CPU count)."),
+        click.option("--scheduler", default=None, metavar="ADDRESS",
+                     help="Run the per-file jobs on this dask.distributed scheduler "
+                          "(e.g. tcp://host:8786; needs rotcli[dask] and shared files)."),
+        click.option("--format", "file_format", type=click.Choice(["csv", "las"],
+                     case_sensitive=False), default=None,
+                     help="Point-file format (default: .las/.laz names are LAS/LAZ, others "
+                          "delimited text)."),
+        click.option("--las-scale", nargs=3, type=float, default=None, metavar="SX SY SZ",
+                     help="LAS/LAZ output: scale of the integer coordinates (default: the "
+                          "input header's)."),
+        click.option("--las-offset", nargs=3, type=float, default=None, metavar="OX OY OZ",
+                     help="LAS/LAZ output: offset (default: the header's if every point fits, "
+                          "else chosen from the output bounds)."),
+        precision_option,
+        point_format_options,
+    )(func)

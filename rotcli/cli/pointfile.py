@@ -18,7 +18,7 @@ import click
 
 from rotcli.cli.options import point_file_options_from
 
-__all__ = ["run_point_file", "report_to_stderr"]
+__all__ = ["run_point_file", "report_to_stderr", "progress_bar"]
 
 
 def report_to_stderr(message: str) -> None:
@@ -27,7 +27,9 @@ def report_to_stderr(message: str) -> None:
 
 
 @contextlib.contextmanager
-def _progress(source: str) -> Iterator[Callable[[int], None] | None]:
+def progress_bar(source: str) -> Iterator[Callable[[int], None] | None]:
+    """A rich bar over the bytes of ``source`` on stderr; yields ``update(done)`` or None
+    (standard input, or stderr not a terminal)."""
     if source == "-" or not _stderr_is_terminal():
         yield None
         return
@@ -75,7 +77,7 @@ def run_point_file(kwargs: dict, transform, *, edit=None, default_columns=None, 
     extra = {}
     if default_columns is not None:
         extra["default_columns"] = default_columns
-    with _progress(source) as progress:
+    with progress_bar(source) as progress:
         summary = process_points(source, output, transform, options=options,
                                  edit=edit or ColumnEdit(), dims=dims, report=report_to_stderr,
                                  progress=progress, on_columns=on_columns, processes=processes,

@@ -5,10 +5,13 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from rotcli.cli.options import common_options, point_file_options
-from rotcli.cli.pointfile import run_point_file
+from dataclasses import dataclass
 
-__all__ = ["enu"]
+from rotcli.cli.batch import Recipe, run_points
+from rotcli.cli.options import common_options, many_files_options
+from rotcli.io import GEOGRAPHIC_COLUMNS
+
+__all__ = ["enu", "EnuRecipe"]
 
 EXAMPLES = """
 Examples:
@@ -17,14 +20,50 @@ Examples:
   rotcli enu gnss.csv --origin 9.19 45.46 120 -c lon,lat,h
   rotcli enu ecef.csv --from-crs EPSG:4978 --origin 9.19 45.46 120
   rotcli enu local.csv --origin 9.19 45.46 120 --inverse -c e,n,u
+  rotcli enu scan_ecef.laz --from-crs EPSG:4978 --origin 9.19 45.46 120 -o scan_enu.laz
 """
 
 #: Local-frame names, after the geographic and x,y,z names of the io layer.
 ENU_COLUMNS = (("e", "n", "u"), ("east", "north", "up"))
 
 
+@dataclass(frozen=True)
+class EnuRecipe(Recipe):
+    """Points of one file to the local east-north-up frame at ``origin`` (or back)."""
+
+    origin: tuple
+    crs: str
+    inverse: bool = False
+    processes = False   # pyproj: a PROJ context must not cross a fork
+    default_columns = GEOGRAPHIC_COLUMNS + (("x", "y", "z"),) + ENU_COLUMNS
+
+    def make(self):
+        from rotcli.geodesy import from_enu, parse_crs, to_enu
+        from rotcli.io import RowResult
+
+        crs = parse_crs(self.crs, option="--from-crs")
+        origin, inverse = self.origin, self.inverse
+
+        def move(values: np.ndarray):
+            if inverse:
+                out, invalid = from_enu(values, origin, to_crs=crs)
+            else:
+                out, invalid = to_enu(values, origin, from_crs=crs)
+            return RowResult(values=out, invalid=invalid if invalid.any() else None,
+                             invalid_reason="PROJ cannot transform this point")
+        return move
+
+    def edit_las_header(self, header) -> None:
+        from rotcli.geodesy.lascrs import drop_las_crs, set_las_crs
+
+        if self.inverse:
+            set_las_crs(header, self.crs)
+        else:   # a local frame has no CRS record
+            drop_las_crs(header)
+
+
 @click.command(epilog=EXAMPLES)
-@point_file_options
+@many_files_options
 @click.option("--origin", nargs=3, type=float, required=True, metavar="LON LAT H",
               help="Origin of the local frame: longitude, latitude (degrees), ellipsoidal "
                    "height (metres).")
@@ -37,23 +76,12 @@ def enu(origin, from_crs, inverse, **kwargs):
 
     R_enu has the rows e = (−sin λ, cos λ, 0), n = (−sin φ cos λ, −sin φ sin λ,
     cos φ), u = (cos φ cos λ, cos φ sin λ, sin φ) at the origin (PROJ's
-    topocentric conversion).  --inverse goes back to --from-crs.
+    topocentric conversion).  --inverse goes back to --from-crs.  LAS/LAZ
+    output in the local frame has no CRS record (--inverse: --from-crs).
     """
-    from rotcli.geodesy import from_enu, parse_crs, to_enu
-    from rotcli.io import GEOGRAPHIC_COLUMNS, RowResult
+    from rotcli.geodesy import parse_crs, to_enu
 
     crs = parse_crs(from_crs, option="--from-crs")
     # Check the origin (and the CRS's datum) before reading any data.
     to_enu(np.zeros((0, 3)), origin, from_crs=crs)
-
-    def move(values: np.ndarray):
-        if inverse:
-            out, invalid = from_enu(values, origin, to_crs=crs)
-        else:
-            out, invalid = to_enu(values, origin, from_crs=crs)
-        return RowResult(values=out, invalid=invalid if invalid.any() else None,
-                         invalid_reason="PROJ cannot transform this point")
-
-    run_point_file(kwargs, move, default_columns=GEOGRAPHIC_COLUMNS + (("x", "y", "z"),)
-                   + ENU_COLUMNS, dims=(3,),
-                   processes=False)  # pyproj: no fork
+    run_points(kwargs, EnuRecipe(tuple(origin), from_crs, inverse))

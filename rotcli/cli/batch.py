@@ -1,0 +1,365 @@
+"""One point command over one file or many: here, in worker processes, or on a Dask cluster.
+
+``transform``, ``reproject`` and ``enu`` describe their work as a
+:class:`Recipe` (a small picklable object that builds the vectorised
+transform where it runs) and hand it, with the click values, to
+:func:`run_points`.  This is the only place that knows how files are fanned out.
+
+Conventions
+-----------
+- Inputs: ``FILE...``; an argument with ``*``, ``?`` or ``[`` that is not an
+  existing file is a glob, expanded here (sorted); a glob that matches nothing
+  is an error.  No input (or ``-``) is standard input.
+- One input and no ``--out-dir``: as before (``-o``, standard output, progress
+  bar, the engine's own workers).
+- ``--out-dir DIR`` (needed for several inputs): each input is written to
+  ``DIR/<name><suffix><ext>``; two inputs with the same output name, or an
+  output that is an input, are an error before anything runs.  ``-j N``
+  worker processes (default: the CPU count) each run whole files; each output
+  is atomic; a failed or missing file is reported and the others are still
+  written (exit 1).  One summary line on stderr per run.
+- Workers are started with ``forkserver`` (``spawn`` where there is none):
+  never forked from this process, which may hold a PROJ context (pyproj's
+  SQLite database must not cross a fork).  A worker that dies fails its file.
+- ``--scheduler ADDRESS``: the same per-file jobs on a ``dask.distributed``
+  cluster (:mod:`rotcli.cli.cluster`); the workers must see the same paths.
+- Format: ``.las``/``.laz`` names (or ``--format las``) are LAS/LAZ
+  (:mod:`rotcli.io.las`), others delimited text (:mod:`rotcli.io`).  Options of
+  one format are refused when no input has that format.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import time
+from dataclasses import dataclass, field
+
+import click
+
+from rotcli.cli.main import error_text
+from rotcli.cli.options import point_file_options_from
+from rotcli.cli.pointfile import progress_bar, report_to_stderr
+from rotcli.errors import DataError
+
+__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_job", "job_in_worker",
+           "output_name", "expand_inputs", "cpu_count"]
+
+_CSV_ONLY = (("delimiter", "-d/--delimiter"), ("header", "--header/--no-header"),
+             ("columns", "-c/--columns"), ("decimal_comma", "--decimal-comma"),
+             ("precision", "--precision"))
+_LAS_ONLY = (("las_scale", "--las-scale"), ("las_offset", "--las-offset"))
+
+
+class Recipe:
+    """What a command does to the points of one file; picklable, built where it runs.
+
+    Subclasses set the class attributes and implement :meth:`make`.
+    """
+
+    dims: tuple[int, ...] = (3,)
+    default_columns = None          # None: the io layer's defaults
+    processes = True                # one big CSV: the engine may fork workers (not with pyproj)
+    units = "m"                     # unit of the output coordinates, for LAS messages
+
+    def make(self):
+        """The vectorised transform ``f((n, k) float64) -> (n, k) | RowResult``."""
+        raise NotImplementedError
+
+    def check_columns(self, k: int, names, source: str) -> None:
+        """Raise DataError when the selected columns do not suit the transform."""
+
+    def edit_las_header(self, header) -> None:
+        """Change the output LAS header's records (the CRS, say)."""
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """The file options shared by every job of a run."""
+
+    csv: object                 # rotcli.io.PointFileOptions
+    las: object                 # rotcli.io.las.LasOptions
+    file_format: str | None = None
+
+
+@dataclass
+class JobResult:
+    """What one job did (sent back from a worker process)."""
+
+    source: str
+    output: str | None
+    rows: int = 0
+    skipped: int = 0
+    max_error: float | None = None
+    note: str | None = None
+    reports: list = field(default_factory=list)
+    error: str | None = None
+
+
+def cpu_count() -> int:
+    """The CPUs this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(len(os.sched_getaffinity(0)), 1)
+    return os.cpu_count() or 1
+
+
+def _is_las(path, file_format) -> bool:
+    from rotcli.io.las import is_las_path
+
+    return file_format == "las" if file_format else is_las_path(path)
+
+
+def output_name(source: str, suffix: str) -> str:
+    """``tile.csv`` with suffix ``_grid`` -> ``tile_grid.csv``.
+
+    Examples
+    --------
+    >>> output_name("data/tile.laz", "_grid"), output_name("pts", "_b")
+    ('tile_grid.laz', 'pts_b')
+    """
+    root, ext = os.path.splitext(os.path.basename(source))
+    return root + suffix + ext
+
+
+def expand_inputs(args) -> list[str]:
+    """The input paths: globs expanded (sorted), ``["-"]`` when none.
+
+    Examples
+    --------
+    >>> expand_inputs([])
+    ['-']
+    """
+    out: list[str] = []
+    for arg in args or ("-",):
+        if arg != "-" and any(c in arg for c in "*?[") and not os.path.exists(arg):
+            matches = sorted(glob.glob(arg))
+            if not matches:
+                raise DataError("no file matches this pattern", source=arg)
+            out.extend(matches)
+        else:
+            out.append(arg)
+    return out
+
+
+def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progress=None,
+            processes: bool = False) -> JobResult:
+    """Run ``recipe`` on one file; errors propagate (DataError, OSError)."""
+    result = JobResult(source, output)
+    transform = recipe.make()
+    if _is_las(source, spec.file_format):
+        from rotcli.io.las import process_las
+
+        if source == "-":
+            raise DataError("LAS/LAZ input must be a file, not standard input")
+        if output in (None, "-"):
+            raise DataError("LAS/LAZ output needs a file name (-o FILE.laz or --out-dir)",
+                            source=source)
+        las_progress = None
+        if progress is not None:
+            size = os.path.getsize(source)
+            las_progress = lambda done, total: progress(size * done // max(total, 1))  # noqa: E731
+        recipe.check_columns(3, ("x", "y", "z"), source)
+        summary = process_las(source, output, transform, options=spec.las,
+                              header_edit=recipe.edit_las_header, report=report,
+                              progress=las_progress)
+        result.rows, result.skipped, result.max_error = summary.points, summary.skipped, \
+            summary.max_error
+        if summary.offset_changed:
+            result.note = ("offset re-chosen: " + " ".join(f"{v:.15g}" for v in summary.offsets)
+                           + " (the header's does not hold every output point)")
+        return result
+    from rotcli.io import process_points, source_name
+
+    name = source_name(source)
+    extra = {} if recipe.default_columns is None else {"default_columns": recipe.default_columns}
+    summary = process_points(source, "-" if output is None else output, transform,
+                             options=spec.csv, dims=recipe.dims, report=report,
+                             progress=progress, processes=processes,
+                             on_columns=lambda k, names: recipe.check_columns(k, names, name),
+                             **extra)
+    result.rows, result.skipped = summary.rows, summary.skipped
+    return result
+
+
+def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> JobResult:
+    """:func:`run_job` in a worker: messages collected, a bad file becomes ``error``."""
+    reports: list[str] = []
+    try:
+        result = run_job(recipe, spec, source, output, report=reports.append)
+    except (DataError, OSError, MemoryError) as err:
+        result = JobResult(source, output, error=error_text(err))
+    result.reports = reports
+    return result
+
+
+def _las_line(result: JobResult, units: str) -> str:
+    return f"largest quantisation error {result.max_error:.3g} {units}"
+
+
+def _skipped_line(count: int) -> None:
+    if count:
+        report_to_stderr(f"skipped {count} invalid {'row' if count == 1 else 'rows'}")
+
+
+def _spec(kwargs: dict, inputs: list[str], file_format) -> JobSpec:
+    """Check the format-specific options against the inputs, build the JobSpec."""
+    from rotcli.io.las import LasOptions
+
+    kinds = {_is_las(p, file_format) for p in inputs}
+    if True not in kinds:
+        for key, flag in _LAS_ONLY:
+            if kwargs.get(key) is not None:
+                raise click.UsageError(f"{flag} applies to LAS/LAZ files only")
+    if False not in kinds:
+        for key, flag in _CSV_ONLY:
+            if kwargs.get(key) not in (None, False):
+                raise click.UsageError(f"{flag} does not apply to LAS/LAZ files")
+    scale = kwargs.pop("las_scale", None)
+    offset = kwargs.pop("las_offset", None)
+    if scale is not None and not all(s > 0 and s != float("inf") for s in scale):
+        raise click.BadParameter("the scales must be positive numbers", param_hint="'--las-scale'")
+    skip = kwargs.get("skip_invalid", False)
+    csv = point_file_options_from(kwargs)
+    return JobSpec(csv, LasOptions(scale=scale, offset=offset, skip_invalid=skip), file_format)
+
+
+def _plan(inputs: list[str], out_dir: str, suffix: str) -> list[tuple[str, str]]:
+    """(input, output) pairs; the same output twice, or over an input, is an error."""
+    from rotcli.io import check_not_input
+
+    if "-" in inputs:
+        raise click.UsageError("standard input cannot be written to --out-dir; give file names")
+    pairs = [(src, os.path.join(out_dir, output_name(src, suffix))) for src in inputs]
+    seen: dict[str, str] = {}
+    for src, dst in pairs:
+        key = os.path.normcase(os.path.abspath(dst))
+        if key in seen:
+            raise click.UsageError(f"{seen[key]} and {src} would both be written to {dst} "
+                                   "(inputs with the same name; use separate runs or --suffix)")
+        seen[key] = src
+    for src, dst in pairs:
+        check_not_input(dst, *inputs)
+    return pairs
+
+
+def run_points(kwargs: dict, recipe: Recipe) -> None:
+    """Run a point command with the values of :func:`~rotcli.cli.options.many_files_options`.
+
+    Pops those values from ``kwargs``; exits with 1 when a file of several failed.
+    """
+    inputs = expand_inputs(kwargs.pop("files"))
+    output = kwargs.pop("output")
+    out_dir = kwargs.pop("out_dir")
+    suffix = kwargs.pop("suffix")
+    jobs = kwargs.pop("jobs")
+    scheduler = kwargs.pop("scheduler")
+    file_format = kwargs.pop("file_format")
+    file_format = file_format.lower() if file_format else None
+    if out_dir is None:
+        if len(inputs) > 1:
+            raise click.UsageError("several inputs need --out-dir DIR")
+        for flag, value in (("--suffix", suffix), ("-j/--jobs", jobs)):
+            if value:
+                raise click.UsageError(f"{flag} goes with --out-dir")
+    elif output is not None:
+        raise click.UsageError("-o is for one input without --out-dir; give one or the other")
+    spec = _spec(kwargs, inputs, file_format)
+    if out_dir is None and scheduler is None:
+        _run_one(recipe, spec, inputs[0], output)
+        return
+    if out_dir is None:
+        pairs = [(inputs[0], output)]
+        if inputs[0] == "-" or output in (None, "-"):
+            raise click.UsageError("--scheduler needs file names: FILE and -o FILE or --out-dir")
+    else:
+        pairs = _plan(inputs, out_dir, suffix)
+        os.makedirs(out_dir, exist_ok=True)
+    start = time.perf_counter()
+    if scheduler is not None:
+        from rotcli.cli.cluster import run_on_cluster
+
+        results = run_on_cluster(scheduler, recipe, spec, pairs)
+    else:
+        results = _run_local(recipe, spec, pairs, min(jobs or cpu_count(), len(pairs)))
+    _summarise(results, recipe, len(pairs), start)
+
+
+def _run_one(recipe: Recipe, spec: JobSpec, source: str, output) -> None:
+    with progress_bar(source) as progress:
+        result = run_job(recipe, spec, source, output, report=report_to_stderr,
+                         progress=progress, processes=recipe.processes)
+    if result.max_error is not None:
+        if result.note:
+            report_to_stderr(f"{source}: {result.note}")
+        report_to_stderr(f"{source}: {result.rows} points, {_las_line(result, recipe.units)}")
+    _skipped_line(result.skipped)
+
+
+def _run_local(recipe, spec, pairs, workers):
+    """Yield the JobResults, in this process (one worker) or in a process pool."""
+    if workers <= 1:
+        for src, dst in pairs:
+            yield job_in_worker(recipe, spec, src, dst)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    context = multiprocessing.get_context(method)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                             initializer=_worker_start) as pool:
+        futures = {pool.submit(job_in_worker, recipe, spec, src, dst): (src, dst)
+                   for src, dst in pairs}
+        try:
+            for fut in as_completed(futures):
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    src, dst = futures[fut]
+                    yield JobResult(src, dst, error=f"{src}: the worker process stopped "
+                                    "unexpectedly (out of memory?)")
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def _worker_start() -> None:
+    """Worker processes end with their parent (Linux's PR_SET_PDEATHSIG)."""
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+
+def _summarise(results, recipe: Recipe, total: int, start: float) -> None:
+    written = failed = rows = skipped = 0
+    max_error = None
+    for res in results:
+        for line in res.reports:
+            report_to_stderr(line)
+        if res.error is not None:
+            failed += 1
+            click.echo(f"rotcli: error: {res.error}", err=True)
+            continue
+        written += 1
+        rows += res.rows
+        skipped += res.skipped
+        if res.note:
+            report_to_stderr(f"{res.source}: {res.note}")
+        if res.max_error is not None:
+            max_error = res.max_error if max_error is None else max(max_error, res.max_error)
+    _skipped_line(skipped)
+    line = (f"{total} {'file' if total == 1 else 'files'}: {written} written, {failed} failed, "
+            f"{rows} points, {time.perf_counter() - start:.1f} s")
+    if max_error is not None:
+        line += f", LAS/LAZ {_las_line(JobResult('', '', max_error=max_error), recipe.units)}"
+    report_to_stderr(line)
+    if failed:
+        raise click.exceptions.Exit(1)

@@ -1,0 +1,414 @@
+"""LAS/LAZ point clouds through a vectorised transform, streamed (laspy, extra ``rotcli[las]``).
+
+Conventions
+-----------
+- Points are read with laspy's chunk iterator and written with its chunked
+  :class:`laspy.LasWriter` (:data:`CHUNK_POINTS` per chunk), so memory does not
+  grow with the file.  The output appears only complete (:func:`atomic_output`).
+- Coordinates are computed in float64 from the scaled integers
+  (``x = X·scale + offset``), transformed, and re-quantised:
+  ``X' = round((x' − offset') / scale')``.  ``scale'`` is the header's scale
+  unless :attr:`LasOptions.scale` is given.  ``offset'`` is, in this order of
+  preference: :attr:`LasOptions.offset`; the header's offset when every output
+  point fits the signed 32-bit integers with it; else an offset chosen from the
+  output bounds (their centre, rounded to a multiple of ``10⁶·scale``).
+- Output bounds: first estimated from the transformed corners of the input
+  header's bounding box (exact for an affine transform, ``transform``, if the
+  header's bounds are right).  If a point then does not fit, the attempt is
+  discarded and, unless the offset was given, the exact bounds are measured by
+  a first pass over the file and the file is written again.  Only when no offset
+  fits (the output spans more than 2³²·scale) is it an error naming the point;
+  an integer never wraps around.
+- Everything else is kept: every other dimension (raw bytes), the point
+  format, extra bytes, VLRs and EVLRs, the LAS version.  The header's bounds,
+  point counts and (for LAS 1.5) GPS-time range are recomputed by laspy.
+  ``header_edit(header)`` may change the records of the output header (the
+  geodesy layer updates or drops the CRS records there).
+- The largest quantisation error, ``max |X'·scale' + offset' − x'|`` over all
+  axes and points, is measured and returned.
+
+Glossary
+--------
+chunk
+    Up to :data:`CHUNK_POINTS` consecutive points (laspy ScaleAwarePointRecord).
+point number
+    1-based position of a point in the file, used in error messages.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import struct
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotcli.errors import DataError
+from rotcli.io.atomic import atomic_output, check_not_input
+
+__all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSummary",
+           "is_las_path", "require_laspy", "process_las"]
+
+LAS_SUFFIXES = (".las", ".laz")
+#: Points per chunk: ~34 MB of point records for format 3, plus the float64 coordinates.
+CHUNK_POINTS = 1 << 20
+INSTALL_HINT = "LAS/LAZ files need laspy with the lazrs backend: pip install 'rotcli[las]'"
+_I32 = (-(2 ** 31), 2 ** 31 - 1)
+
+
+@dataclass(frozen=True)
+class LasOptions:
+    """How a LAS/LAZ file is re-quantised.
+
+    Examples
+    --------
+    >>> LasOptions(scale=(0.01, 0.01, 0.01)).scale
+    (0.01, 0.01, 0.01)
+    """
+
+    scale: Sequence[float] | None = None    # None: the input header's scales
+    offset: Sequence[float] | None = None   # None: the header's, or re-chosen (see module doc)
+    skip_invalid: bool = False               # drop points the transform flags invalid
+    chunk_points: int = CHUNK_POINTS
+
+
+@dataclass
+class LasSummary:
+    """What :func:`process_las` did.
+
+    Examples
+    --------
+    >>> LasSummary(points=3, skipped=0, max_error=0.0005, scales=(0.001,) * 3,
+    ...            offsets=(0.0,) * 3, offset_changed=False).points
+    3
+    """
+
+    points: int
+    skipped: int
+    max_error: float
+    scales: tuple[float, float, float]
+    offsets: tuple[float, float, float]
+    offset_changed: bool
+
+
+class _Overflow(Exception):
+    """A point does not fit the 32-bit integers with the offset tried."""
+
+    def __init__(self, number: int, axis: int, value: float):
+        super().__init__(number, axis, value)
+        self.number, self.axis, self.value = number, axis, value
+
+
+def is_las_path(path) -> bool:
+    """True for a path ending in ``.las`` or ``.laz`` (any case).
+
+    Examples
+    --------
+    >>> is_las_path("tile.LAZ"), is_las_path("pts.csv"), is_las_path("-")
+    (True, False, False)
+    """
+    return isinstance(path, (str, os.PathLike)) and os.fspath(path).lower().endswith(LAS_SUFFIXES)
+
+
+def require_laspy():
+    """Import laspy (and check that a LAZ backend is there), or raise DataError saying what
+    to install.
+
+    Examples
+    --------
+    >>> require_laspy().__name__
+    'laspy'
+    """
+    try:
+        import laspy
+    except ImportError:
+        raise DataError(INSTALL_HINT) from None
+    if not laspy.LazBackend.detect_available():
+        raise DataError(INSTALL_HINT)
+    return laspy
+
+
+def _read_errors():
+    """The exceptions laspy and lazrs raise on a corrupt or truncated file."""
+    laspy = require_laspy()
+    errors = [laspy.errors.LaspyException, ValueError, EOFError, struct.error, OSError]
+    try:
+        import lazrs
+        errors.append(lazrs.LazrsError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+def _fits(lo, hi, scales, offsets) -> bool:
+    qlo = np.round((np.asarray(lo) - offsets) / scales)
+    qhi = np.round((np.asarray(hi) - offsets) / scales)
+    return bool(np.all(qlo >= _I32[0]) and np.all(qhi <= _I32[1]))
+
+
+def _choose_offset(lo, hi, scales) -> np.ndarray | None:
+    """An offset with which [lo, hi] fits the 32-bit integers, or None if none does."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return None
+    centre = (lo + hi) / 2
+    step = scales * 1e6
+    offsets = np.round(centre / step) * step
+    for candidate in (offsets, centre):
+        if _fits(lo, hi, scales, candidate):
+            return candidate
+    return None
+
+
+class _Job:
+    """One run of :func:`process_las` (kept in one object so that a retry reuses it)."""
+
+    def __init__(self, name, transform, options, header_edit, report, progress):
+        self.name = name
+        self.transform = transform
+        self.opt = options
+        self.header_edit = header_edit
+        self.report = report
+        self.progress = progress
+        self.errors = _read_errors()
+        self.laspy = require_laspy()
+
+    def fail(self, message: str, number: int | None = None) -> DataError:
+        where = f"point {number}: " if number is not None else ""
+        return DataError(where + message, source=self.name)
+
+    # -------------------------------------------------------------- reading
+    def chunks(self):
+        """Yield (first point number, points, float64 (n, 3) coordinates) of every chunk."""
+        try:
+            with open(self.path, "rb") as fh, self.laspy.LasReader(fh, closefd=False) as reader:
+                header = reader.header
+                expected = header.point_count
+                scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
+                done = 0
+                for points in reader.chunk_iterator(self.opt.chunk_points):
+                    raw = np.stack([points.X, points.Y, points.Z], axis=1).astype(np.float64)
+                    yield done + 1, points, raw * scales + offsets
+                    done += len(points)
+                    if self.progress is not None:
+                        self.progress(done, expected)
+        except DataError:
+            raise
+        except self.errors as err:
+            raise self.fail(f"not a readable LAS/LAZ file: {_one_line(err)}") from None
+        if done != expected:
+            raise self.fail(f"truncated: the header announces {expected} points, "
+                            f"the file holds {done}")
+
+    def header(self):
+        try:
+            with open(self.path, "rb") as fh, self.laspy.LasReader(fh, closefd=False) as reader:
+                return reader.header
+        except self.errors as err:
+            raise self.fail(f"not a readable LAS/LAZ file: {_one_line(err)}") from None
+
+    def apply(self, first: int, xyz: np.ndarray):
+        """(values, keep mask or None, skipped count) for one chunk."""
+        from rotcli.io.engine import RowResult   # the transform's result type, shared with CSV
+
+        res = self.transform(xyz)
+        invalid = None
+        reason = "invalid point"
+        if isinstance(res, RowResult):
+            invalid, reason = res.invalid, res.invalid_reason
+            res = res.values
+        out = np.asarray(res, dtype=np.float64)
+        if out.shape != xyz.shape:
+            raise ValueError(f"transform returned shape {out.shape} for {xyz.shape}")
+        bad = ~np.all(np.isfinite(out), axis=1)
+        if invalid is not None:
+            bad |= np.asarray(invalid, bool)
+        if not bad.any():
+            return out, None, 0
+        idx = np.flatnonzero(bad)
+        why = reason if isinstance(reason, str) else str(reason[idx[0]])
+        if not self.opt.skip_invalid:
+            raise self.fail(why, first + int(idx[0]))
+        for i in idx.tolist():
+            r = reason if isinstance(reason, str) else str(reason[i])
+            self.report(f"skipped: {self.name}: point {first + i}: {r}")
+        return out, ~bad, len(idx)
+
+    # -------------------------------------------------------------- passes
+    def bounds(self):
+        """Exact output bounds and the numbers of the points at them: a first pass."""
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        at_lo, at_hi = [0, 0, 0], [0, 0, 0]
+        for first, _points, xyz in self.chunks():
+            out, keep, _ = self.apply(first, xyz)
+            numbers = np.arange(first, first + len(out))
+            if keep is not None:
+                out, numbers = out[keep], numbers[keep]
+            if not len(out):
+                continue
+            imin, imax = out.argmin(axis=0), out.argmax(axis=0)
+            for ax in range(3):
+                if out[imin[ax], ax] < lo[ax]:
+                    lo[ax], at_lo[ax] = out[imin[ax], ax], int(numbers[imin[ax]])
+                if out[imax[ax], ax] > hi[ax]:
+                    hi[ax], at_hi[ax] = out[imax[ax], ax], int(numbers[imax[ax]])
+        return lo, hi, at_lo, at_hi
+
+    def write(self, output, header, scales, offsets, compress: bool) -> LasSummary:
+        """One attempt: raises _Overflow on the first point that does not fit."""
+        out_header = copy.deepcopy(header)
+        out_header.scales = scales
+        out_header.offsets = offsets
+        if self.header_edit is not None:
+            self.header_edit(out_header)
+        evlrs = out_header.evlrs
+        points = skipped = 0
+        max_error = 0.0
+        with atomic_output(output) as fh:
+            try:
+                writer = self.laspy.LasWriter(fh, out_header, do_compress=compress, closefd=False)
+            except self.laspy.errors.LaspyException as err:
+                raise self.fail(f"cannot write LAS: {_one_line(err)}") from None
+            for first, record, xyz in self.chunks():
+                out, keep, nskip = self.apply(first, xyz)
+                if keep is not None:
+                    record, out = record[keep], out[keep]
+                    skipped += nskip
+                q = np.round((out - offsets) / scales)
+                over = (q < _I32[0]) | (q > _I32[1])
+                if over.any():
+                    row, axis = np.argwhere(over)[0]
+                    numbers = np.arange(first, first + len(xyz))
+                    if keep is not None:
+                        numbers = numbers[keep]
+                    raise _Overflow(int(numbers[row]), int(axis), float(out[row, axis]))
+                if len(q):
+                    max_error = max(max_error, float(np.max(np.abs(q * scales + offsets - out))))
+                ints = q.astype(np.int32)
+                record.X, record.Y, record.Z = ints[:, 0], ints[:, 1], ints[:, 2]
+                record.scales, record.offsets = scales, offsets
+                writer.write_points(record)
+                points += len(record)
+            _keep_extra_bytes_records(header, writer.header)
+            if evlrs and out_header.version.minor >= 4:
+                from laspy.vlrs.vlrlist import VLRList
+
+                writer.write_evlrs(evlrs if isinstance(evlrs, VLRList) else VLRList(evlrs))
+            writer.close()
+        return LasSummary(points, skipped, max_error, tuple(map(float, scales)),
+                          tuple(map(float, offsets)), False)
+
+
+def _keep_extra_bytes_records(source_header, writer_header) -> None:
+    """The extra-bytes descriptions (and their min/max) as in the input: those dimensions
+    are not changed, and laspy's per-chunk statistics depend on the chunking."""
+    try:
+        src = source_header.vlrs.get("ExtraBytesVlr")
+        dst = writer_header.vlrs.get("ExtraBytesVlr")
+    except (AttributeError, KeyError):
+        return
+    if src and dst:
+        dst[0].extra_bytes_structs = copy.deepcopy(src[0].extra_bytes_structs)
+
+
+def process_las(source, output, transform: Callable, *, options: LasOptions = LasOptions(),
+                header_edit: Callable | None = None, report: Callable[[str], None] = lambda m: None,
+                progress: Callable[[int, int], None] | None = None) -> LasSummary:
+    """Stream the points of a LAS/LAZ file through ``transform`` into another LAS/LAZ file.
+
+    Parameters
+    ----------
+    source, output
+        Paths; ``output`` is compressed (LAZ) when its name ends in ``.laz``.
+    transform
+        ``f(xyz (n, 3) float64) -> (n, 3) array | RowResult``, vectorised and
+        pure; a non-finite result is an invalid point.  It is also called once
+        on the 8 corners of the header's bounding box (to estimate the output
+        bounds).
+    options
+        :class:`LasOptions`.
+    header_edit
+        ``f(header)`` applied to the output header before it is written.
+    report
+        Receives the ``skipped: …`` lines of ``options.skip_invalid``.
+    progress
+        ``f(points done, points in the file)``.
+
+    Raises
+    ------
+    DataError
+        Unreadable, corrupt, truncated or empty file; an invalid point; a point
+        that fits the 32-bit integers with no offset (or not with the one given).
+
+    Examples
+    --------
+    >>> import laspy, numpy as np, os, tempfile
+    >>> d = tempfile.mkdtemp(); src = os.path.join(d, "in.las"); dst = os.path.join(d, "out.laz")
+    >>> las = laspy.create(point_format=3, file_version="1.2")
+    >>> las.header.scales = [0.001] * 3
+    >>> las.x, las.y, las.z = [1.0, 2.0], [3.0, 4.0], [5.0, 6.0]
+    >>> las.write(src)
+    >>> s = process_las(src, dst, lambda xyz: xyz + 0.0004)
+    >>> s.points, round(s.max_error, 6)
+    (2, 0.0004)
+    >>> np.asarray(laspy.read(dst).x).tolist()
+    [1.0, 2.0]
+    """
+    name = os.fspath(source)
+    check_not_input(output, source)
+    job = _Job(name, transform, options, header_edit, report, progress)
+    job.path = name
+    header = job.header()
+    if header.point_count == 0:
+        raise job.fail("no points in the file")
+    scales = np.asarray(options.scale if options.scale is not None else header.scales, float)
+    if np.any(~np.isfinite(scales)) or np.any(scales <= 0):
+        raise job.fail(f"the scale must be positive, got {' '.join(map(repr, scales.tolist()))}")
+    compress = os.fspath(output).lower().endswith(".laz")
+    fixed = options.offset is not None
+    if fixed:
+        offsets = np.asarray(options.offset, float)
+    else:
+        offsets = np.asarray(header.offsets, float)
+        corners = np.array([[(header.mins, header.maxs)[(i >> a) & 1][a] for a in range(3)]
+                            for i in range(8)], float)
+        with np.errstate(all="ignore"):
+            est = transform(corners)
+        est = np.asarray(getattr(est, "values", est), float)
+        if est.shape == (8, 3) and np.all(np.isfinite(est)):
+            lo, hi = est.min(axis=0), est.max(axis=0)
+            if not _fits(lo, hi, scales, offsets):
+                offsets = _choose_offset(lo, hi, scales)
+                if offsets is None:   # the estimate does not fit: measure
+                    offsets = np.asarray(header.offsets, float)
+    changed = not np.array_equal(offsets, np.asarray(header.offsets, float))
+    for attempt in range(2):
+        try:
+            summary = job.write(output, header, scales, offsets, compress)
+            summary.offset_changed = changed
+            return summary
+        except _Overflow as over:
+            axis = "xyz"[over.axis]
+            if fixed or attempt:
+                raise job.fail(f"{axis} = {over.value!r} does not fit the 32-bit integers of "
+                               f"LAS with scale {float(scales[over.axis])!r} and offset "
+                               f"{float(offsets[over.axis])!r}", over.number) from None
+            lo, hi, at_lo, at_hi = job.bounds()
+            chosen = _choose_offset(lo, hi, scales)
+            if chosen is None:
+                span = hi - lo
+                ax = int(np.argmax(span / scales))
+                raise job.fail(f"{'xyz'[ax]} = {float(hi[ax])!r}: the points span "
+                               f"{float(span[ax])!r} (from point {at_lo[ax]} at "
+                               f"{float(lo[ax])!r}), more than the 32-bit integers of LAS hold "
+                               f"with scale {float(scales[ax])!r}",
+                               at_hi[ax]) from None
+            offsets, changed = chosen, True
+    raise AssertionError("unreachable")
