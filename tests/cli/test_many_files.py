@@ -1,0 +1,126 @@
+"""Several inputs: --out-dir, --suffix, -j worker processes, failures that lose nothing else."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cliutil import invoke, run  # noqa: E402
+
+OPK = ("--opk", 1.2, -0.7, 35.5, "--translation", -500000, -4250000, 0)
+
+
+def tiles(tmp_path, n=4, rows=50):
+    src = tmp_path / "in"
+    src.mkdir()
+    rng = np.random.default_rng(3)
+    paths = []
+    for i in range(n):
+        pts = (rng.uniform(0, 1000, (rows, 3)) + [500000, 4250000, 0]).tolist()
+        text = "id,x,y,z\n" + "".join(f"P{j},{p[0]!r},{p[1]!r},{p[2]!r}\n"
+                                      for j, p in enumerate(pts))
+        path = src / f"tile{i}.csv"
+        path.write_text(text)
+        paths.append(path)
+    return paths
+
+
+def single(path, tmp_path, *extra):
+    out = tmp_path / f"single_{path.name}"
+    res = invoke("transform", path, *OPK, *extra, "-o", out)
+    assert res.exit_code == 0, res.stderr
+    return out.read_bytes()
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_out_dir_and_workers_match_single_runs(tmp_path, capsys, jobs):
+    paths = tiles(tmp_path)
+    code, out, err = run(capsys, "transform", *paths, *OPK, "--out-dir", tmp_path / "out",
+                         "-j", jobs)
+    assert code == 0 and out == ""
+    for p in paths:
+        assert (tmp_path / "out" / p.name).read_bytes() == single(p, tmp_path)
+    assert err.splitlines()[-1].startswith("rotcli: 4 files: 4 written, 0 failed, 200 points, ")
+
+
+def test_glob_and_suffix(tmp_path, capsys):
+    paths = tiles(tmp_path, n=3)
+    code, _, err = run(capsys, "transform", str(tmp_path / "in" / "tile*.csv"), *OPK,
+                       "--out-dir", tmp_path / "out", "--suffix", "_grid", "-j", 1)
+    assert code == 0, err
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == \
+        ["tile0_grid.csv", "tile1_grid.csv", "tile2_grid.csv"]
+    assert (tmp_path / "out" / "tile1_grid.csv").read_bytes() == single(paths[1], tmp_path)
+
+
+def test_glob_matching_nothing(tmp_path, capsys):
+    code, _, err = run(capsys, "transform", str(tmp_path / "nope*.csv"), *OPK,
+                       "--out-dir", tmp_path / "out")
+    assert code == 1
+    assert err == f"rotcli: error: {tmp_path / 'nope*.csv'}: no file matches this pattern\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_failures_do_not_lose_the_others(tmp_path, capsys):
+    paths = tiles(tmp_path, n=3)
+    bad = tmp_path / "in" / "bad.csv"
+    bad.write_text("x,y,z\n1,2,3\n4,5,abc\n")
+    missing = tmp_path / "in" / "missing.csv"
+    code, _, err = run(capsys, "transform", *paths, bad, missing, *OPK, "--out-dir",
+                       tmp_path / "out", "-j", 2)
+    assert code == 1
+    assert f"rotcli: error: {bad}:3: column 'z': cannot parse 'abc' as a number\n" in err
+    assert f"rotcli: error: {missing}: " in err
+    assert "rotcli: 5 files: 3 written, 2 failed, 150 points" in err
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == \
+        ["tile0.csv", "tile1.csv", "tile2.csv"]   # nothing half-written, no temporary files
+
+
+def test_same_output_name_twice_is_an_error(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    (a / "t.csv").write_text("x,y,z\n1,2,3\n")
+    (b / "t.csv").write_text("x,y,z\n1,2,3\n")
+    res = invoke("transform", a / "t.csv", b / "t.csv", *OPK, "--out-dir", tmp_path / "out")
+    assert res.exit_code == 2 and "would both be written to" in res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_out_dir_over_the_inputs_is_refused(tmp_path, capsys):
+    paths = tiles(tmp_path, n=2)
+    code, _, err = run(capsys, "transform", *paths, *OPK, "--out-dir", tmp_path / "in")
+    assert code == 1 and "refusing to write over the input file" in err
+
+
+@pytest.mark.parametrize("args,message", [
+    (("IN", "IN2"), "several inputs need --out-dir DIR"),
+    (("IN", "IN2", "--out-dir", "OUT", "-o", "x.csv"), "-o is for one input"),
+    (("IN", "--suffix", "_a"), "--suffix goes with --out-dir"),
+    (("IN", "-j", "2"), "-j/--jobs goes with --out-dir"),
+    (("-", "--out-dir", "OUT"), "standard input cannot be written to --out-dir"),
+])
+def test_usage_errors(tmp_path, args, message):
+    paths = tiles(tmp_path, n=2)
+    names = {"IN": str(paths[0]), "IN2": str(paths[1]), "OUT": str(tmp_path / "out")}
+    res = invoke("transform", *[names.get(a, a) for a in args], *OPK)
+    assert res.exit_code == 2 and message in res.stderr
+
+
+def test_many_las_files_with_workers(tmp_path, capsys):
+    laspy = pytest.importorskip("laspy")
+    from tests.lasutil import make_las, xyz
+
+    srcs = [make_las(tmp_path / f"t{i}.laz", n=100, seed=i) for i in range(3)]
+    code, _, err = run(capsys, "reproject", *srcs, "--from-crs", "EPSG:32633", "--to-crs",
+                       "EPSG:25833", "--out-dir", tmp_path / "out", "-j", 2)
+    assert code == 0, err
+    assert "3 files: 3 written, 0 failed, 300 points" in err
+    assert "LAS/LAZ largest quantisation error" in err
+    for s in srcs:
+        res = invoke("reproject", s, "--from-crs", "EPSG:32633", "--to-crs", "EPSG:25833",
+                     "-o", tmp_path / f"single_{s.name}")
+        assert res.exit_code == 0
+        a = laspy.read(tmp_path / "out" / s.name)
+        b = laspy.read(tmp_path / f"single_{s.name}")
+        assert np.array_equal(a.points.array, b.points.array)
+        assert np.array_equal(xyz(a), xyz(b))
