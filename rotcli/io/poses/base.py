@@ -1,0 +1,180 @@
+"""What every pose format shares: the format record, options, numbers, bad rows.
+
+Conventions
+-----------
+- A format is one :class:`PoseFormat` record ``{name, detect, read, write}``
+  in the registry of :mod:`rotcli.io.poses`; nothing outside a format's
+  module knows its layout.
+- ``read(data, source, options)`` gets the whole file as bytes and returns
+  :class:`rotcli.math.pose.Poses`; ``write(poses, options)`` returns the
+  bytes of the file (the caller writes them atomically).
+- Numbers written: the shortest text that reads back to the same float
+  (``repr``), or ``--precision N`` decimals (``'%.Nf'``), through
+  :func:`rotcli.io.numtext.format_numbers`; a negative zero is never
+  written (``-0.0`` → ``0.0``, ``-0.000`` → ``0.000``).
+- Bad input is a :class:`~rotcli.errors.DataError` naming ``file:line``;
+  with ``skip_invalid`` the camera is dropped instead and reported as
+  ``skipped: file:line: message`` (the CLI prints the count).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rotcli.errors import DataError
+from rotcli.io.numtext import format_numbers
+
+__all__ = ["PoseFormat", "PoseOptions", "numbers", "number_columns", "parse_float",
+           "drop_invalid", "check_quats", "check_matrices", "text_lines"]
+
+
+@dataclass(frozen=True)
+class PoseOptions:
+    """How pose files are read and written.
+
+    ``pose``, ``camera_axes``, ``position``, ``columns``, ``rotation_form``
+    and ``delimiter`` describe a CSV of poses (``csv`` format) only.
+    ``output_name`` lets a writer choose a variant from the file name
+    (COLMAP: ``images.bin`` is the binary model).
+    """
+
+    precision: int | None = None
+    skip_invalid: bool = False
+    normalize: bool = False
+    orthonormalize: bool = False
+    report: Callable[[str], None] = field(default=lambda message: None, compare=False)
+    output_name: str | None = None
+    pose: str = "c2w"
+    camera_axes: str = "photo"
+    position: str = "center"
+    columns: tuple | None = None
+    rotation_form: str | None = None
+    units: str = "deg"
+    delimiter: str | None = None
+
+
+@dataclass(frozen=True)
+class PoseFormat:
+    """One pose-file format of the registry.
+
+    ``detect(name, head)`` says from the file name and its first bytes whether
+    a file is in this format (a cheap, conservative test).
+    """
+
+    name: str
+    summary: str
+    detect: Callable[[str, bytes], bool]
+    read: Callable[[bytes, str, PoseOptions], object]
+    write: Callable[[object, PoseOptions], bytes]
+
+
+def numbers(values, precision: int | None = None) -> list[str]:
+    """Text of floats as pose writers write them: lossless or N decimals, no ``-0``.
+
+    Examples
+    --------
+    >>> numbers([-0.0, 0.1 + 0.2, -1e-9], 3)
+    ['0.000', '0.300', '0.000']
+    >>> numbers([-0.0, 2.5])
+    ['0.0', '2.5']
+    """
+    arr = np.asarray(values, dtype=np.float64).reshape(-1) + 0.0   # −0.0 + 0.0 is +0.0
+    if precision is not None:
+        # what '%.Nf' rounds to zero is written without its sign
+        tiny = (arr < 0) & (arr > -(10.0 ** -precision))
+        if tiny.any():
+            texts = format_numbers(arr, precision)
+            for i in np.flatnonzero(tiny).tolist():
+                if float(texts[i]) == 0.0:
+                    texts[i] = texts[i][1:]
+            return texts
+    return format_numbers(arr, precision)
+
+
+def number_columns(array, precision: int | None = None) -> list[list[str]]:
+    """The columns of an (N, k) array as lists of text (see :func:`numbers`)."""
+    arr = np.asarray(array, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    flat = numbers(arr.T.reshape(-1), precision)
+    n = arr.shape[0]
+    return [flat[j * n:(j + 1) * n] for j in range(arr.shape[1])]
+
+
+def parse_float(text: str, *, source: str, line: int | None, what: str) -> float:
+    """One number read from a pose file; a DataError naming the place if it is not one.
+
+    Examples
+    --------
+    >>> parse_float("1.5", source="f", line=3, what="QW")
+    1.5
+    """
+    from rotcli.io.numtext import parse_number
+
+    try:
+        return parse_number(text.strip())
+    except ValueError:
+        raise DataError(f"{what}: cannot parse {text!r} as a number", source=source,
+                        line=line) from None
+
+
+def text_lines(data: bytes, source: str) -> list[str]:
+    """The lines of a text pose file (UTF-8, BOM and CR removed)."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data[:err.start].count(b"\n") + 1
+        raise DataError("not UTF-8 text", source=source, line=line) from None
+    return [ln.rstrip("\r") for ln in text.split("\n")]
+
+
+def drop_invalid(bad: np.ndarray, messages: Callable[[int], str], lines, source: str,
+                 options: PoseOptions) -> np.ndarray:
+    """Raise for the first bad camera (``file:line: message``), or with
+    ``skip_invalid`` report each and return the mask of cameras to keep."""
+    bad = np.asarray(bad, dtype=bool)
+    if not bad.any():
+        return ~bad
+    idx = np.flatnonzero(bad)
+    line_of = (lambda i: None) if lines is None else (lambda i: int(lines[i]))
+    if not options.skip_invalid:
+        i = int(idx[0])
+        raise DataError(messages(i), source=source, line=line_of(i))
+    for i in idx.tolist():
+        where = source if line_of(i) is None else f"{source}:{line_of(i)}"
+        options.report(f"skipped: {where}: {messages(i)}")
+    return ~bad
+
+
+def check_quats(q: np.ndarray, options: PoseOptions):
+    """``(unit quaternions, bad mask, describe(i))`` for quaternions (N, 4) read in."""
+    from rotcli.math.quaternion import describe_quat_problem, quat_norm_problems
+
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
+    norm = np.linalg.norm(q, axis=-1)
+    bad = quat_norm_problems(q, normalize=options.normalize)
+    safe = np.where(bad[:, None], [1.0, 0.0, 0.0, 0.0], q)
+    unit = safe / np.where(bad, 1.0, norm)[:, None]
+    return unit, bad, lambda i: describe_quat_problem(float(norm[i]))
+
+
+def check_matrices(m: np.ndarray, options: PoseOptions):
+    """``(rotations, bad mask, describe(i))`` for matrices (N, 3, 3) read in
+    (``orthonormalize``: the nearest rotations, only singular ones bad)."""
+    from rotcli.math.matrix import describe_matrix_problem, matrix_problems, nearest_rotation
+
+    m = np.asarray(m, dtype=np.float64).reshape(-1, 3, 3)
+    if options.orthonormalize:
+        finite = np.all(np.isfinite(m), axis=(1, 2))
+        safe = np.where(finite[:, None, None], m, np.eye(3))
+        u, s, vt = np.linalg.svd(safe)
+        bad = ~finite | (s[:, -1] <= 1e-12 * np.maximum(s[:, 0], np.finfo(float).tiny))
+        fixed = nearest_rotation(np.where(bad[:, None, None], np.eye(3), safe))
+        return fixed, bad, lambda i: ("matrix is singular: no nearest rotation" if finite[i]
+                                      else "matrix has a non-finite element")
+    bad = matrix_problems(m)
+    return np.where(bad[:, None, None], np.eye(3), m), bad, \
+        lambda i: describe_matrix_problem(m[i])
