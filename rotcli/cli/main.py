@@ -36,6 +36,8 @@ COMMANDS = {
                   "Move points between coordinate reference systems (pyproj)."),
     "enu": ("rotcli.cli.commands.enu", "enu",
             "Geodetic or ECEF points to a local east-north-up frame, and back."),
+    "poses": ("rotcli.cli.commands.poses", "poses",
+              "Convert camera pose files: COLMAP, OpenSfM, nerfstudio, Metashape, Pix4D, …"),
 }
 
 

@@ -1,0 +1,144 @@
+"""``rotcli poses``: camera pose files from one tool's convention to another's."""
+
+from __future__ import annotations
+
+import click
+
+from rotcli.cli.options import common_options, precision_option
+from rotcli.errors import DataError
+
+__all__ = ["poses", "convert_pose_file"]
+
+EXAMPLES = """
+Examples:
+
+\b
+  rotcli poses sparse/0/images.txt --to nerfstudio -o transforms.json
+  rotcli poses cameras.xml --to pix4d --crs EPSG:32633 -o external.txt
+  rotcli poses reconstruction.json --to colmap -o images.bin
+  rotcli poses images.txt --to colmap --params fit.json -o geo/images.txt
+"""
+
+_FORMATS = ("colmap", "opensfm", "nerfstudio", "metashape", "pix4d", "bundler", "nvm", "csv")
+
+
+def convert_pose_file(source, output, *, to: str, from_: str | None = None, options=None,
+                      crs=None, similarity=None, inverse: bool = False) -> int:
+    """Read one pose file, carry it into ``crs`` and through ``similarity``, write it.
+
+    The whole per-file job of ``rotcli poses`` (library errors are raised as
+    they are).  Returns the number of cameras written.
+    """
+    import rotcli.io.poses as rp
+    from rotcli.io.atomic import check_not_input
+
+    options = options or rp.PoseOptions()
+    check_not_input(output, source)
+    poses = rp.read_poses(source, from_, options)
+    if crs is not None:
+        world = poses.meta.get("world")
+        if world is None:
+            raise DataError(f"the poses of this {poses.meta.get('format', 'file')} file are in a "
+                            "local world: --crs needs a geocentric or topocentric one "
+                            "(Metashape georeferenced, OpenSfM with reference_lla)",
+                            source=_name(source))
+        from rotcli.geodesy.poses import poses_to_crs
+
+        r, c, invalid = poses_to_crs(poses.rotation, poses.center, world, crs)
+        poses = poses.replace(rotation=r, center=c, meta={**poses.meta, "world": None})
+        if invalid.any():
+            lines = poses.fields.get("line")
+            keep = rp.base.drop_invalid(
+                invalid, lambda i: f"camera {poses.names[i]!r}: PROJ cannot transform its "
+                f"position into --crs", lines, _name(source), options)
+            poses = poses.take(keep)
+    if similarity is not None:
+        poses = poses.transformed(similarity, inverse=inverse)
+    try:
+        rp.write_poses(poses, output, to, options)
+    except DataError as err:
+        raise err.located(source=_name(output) if output not in (None, "-") else f"--to {to}") \
+            from None
+    return len(poses)
+
+
+def _name(path) -> str:
+    return "<stdin>" if path in (None, "-") else str(path)
+
+
+@click.command(epilog=EXAMPLES)
+@click.argument("file", required=False, default="-", type=click.Path(allow_dash=True))
+@click.option("--to", "to", type=click.Choice(_FORMATS, case_sensitive=False), default=None,
+              help="Format written (default: told from the -o name).")
+@click.option("--from", "from_", type=click.Choice(_FORMATS, case_sensitive=False), default=None,
+              help="Format read (default: told from the name and content of FILE).")
+@click.option("-o", "--output", default="-", show_default=True,
+              type=click.Path(allow_dash=True, dir_okay=False),
+              help="Output file ('-' for standard output); written atomically. COLMAP: a name "
+                   "ending in .bin writes images.bin.")
+@click.option("--crs", default=None, metavar="CRS",
+              help="Write a geocentric/topocentric world (Metashape georeferenced, OpenSfM "
+                   "with reference_lla) in this CRS: positions by PROJ, rotations in its grid "
+                   "frame at each camera (ENU, then meridian convergence).")
+@click.option("--params", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="Apply the similarity of a parameter file: R' = R_s·R, C' = T + s·R_s·C.")
+@click.option("--inverse", is_flag=True, help="Apply the inverse of --params.")
+@click.option("--pose", type=click.Choice(["c2w", "w2c"]), default="c2w", show_default=True,
+              help="CSV: the rotation is camera→world or world→camera.")
+@click.option("--camera-axes", type=click.Choice(["photo", "cv"]), default="photo",
+              show_default=True,
+              help="CSV: camera axes photo (x right, y up, z back) or cv (x right, y down, "
+                   "z forward).")
+@click.option("--position", type=click.Choice(["center", "translation"]), default="center",
+              show_default=True,
+              help="CSV: the position columns hold the camera centre C or the translation t "
+                   "of x = R·X + t (with c2w, the translation is the centre).")
+@click.option("--skip-invalid", is_flag=True,
+              help="Drop cameras that cannot be read (each reported on stderr) instead of "
+                   "stopping.")
+@click.option("--normalize", is_flag=True,
+              help="Accept quaternions of any non-zero length and normalise them.")
+@click.option("--orthonormalize", is_flag=True,
+              help="Replace matrices that are not orthonormal by the nearest rotation (SVD).")
+@precision_option
+@common_options
+def poses(file, to, from_, output, crs, params, inverse, pose, camera_axes, position, skip_invalid,
+          normalize, orthonormalize, precision):
+    """Convert the camera poses of FILE (or standard input) between formats.
+
+    One internal pose per camera: the camera→world rotation in photogrammetric
+    axes (x right, y up, z back; this is R_ΩΦΚ) and the centre C.  COLMAP and
+    NVM store world→camera in computer-vision axes (x right, y down, z
+    forward): R_COLMAP = D·R_ΩΦΚᵀ with D = diag(1, −1, −1); nerfstudio's 3×3
+    block is R_ΩΦΚ.  Formats: colmap, opensfm, nerfstudio, metashape, pix4d,
+    bundler, nvm, csv.  Local worlds are kept as they are.
+    """
+    import rotcli.io.poses as rp
+    from rotcli.cli.pointfile import report_to_stderr
+
+    if inverse and params is None:
+        raise click.UsageError("--inverse needs --params")
+    if to is None:
+        to = rp.output_format(output)
+        if to is None:
+            raise click.UsageError("give --to FORMAT (the -o name does not tell it)")
+    similarity = None
+    if params is not None:
+        from rotcli.io.params import read_params
+
+        similarity = read_params(params).similarity
+    skipped = []
+
+    def report(message: str) -> None:
+        if message.startswith("skipped:"):
+            skipped.append(message)
+        report_to_stderr(message)
+
+    options = rp.PoseOptions(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
+                             orthonormalize=orthonormalize, report=report, pose=pose,
+                             camera_axes=camera_axes, position=position)
+    convert_pose_file(file, output, to=to, from_=from_, options=options, crs=crs,
+                      similarity=similarity, inverse=inverse)
+    if skipped:
+        noun = "camera" if len(skipped) == 1 else "cameras"
+        report_to_stderr(f"skipped {len(skipped)} invalid {noun}")
