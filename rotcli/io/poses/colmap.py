@@ -181,7 +181,10 @@ def _read_binary(data: bytes, source: str, options: PoseOptions) -> Poses:
                         f"{count} images", source=source)
     arr = np.array(vals, dtype=np.float64).reshape(-1, 7)
     meta = {"format": "colmap", "colmap_after": []}
-    extra = {"colmap_points2d": points, "colmap_before": [[] for _ in ids]}
+    before = [[] for _ in ids]
+    if before:
+        before[0] = HEADER.splitlines()     # written as text: COLMAP's own header
+    extra = {"colmap_points2d": points, "colmap_before": before}
     return _poses(arr, ids, cams, names, None, extra, meta, source, options)
 
 
