@@ -408,3 +408,21 @@ def test_hypothesis_quat_round_trip(q):
     assert 0 <= angle <= 180
     assert_same_rotation(Rotation.from_axis_angle(axis, angle).as_matrix(), m)
     assert_same_rotation(Rotation.from_quat(to_scalar_last(q), scalar_last=True).as_matrix(), m)
+
+
+def test_one_rotation_gives_each_point_the_same_bits_in_any_batch():
+    # BLAS (x @ R.T) rounds one row and many rows differently (fused multiply-adds in some
+    # kernels): a point's digits would then depend on the chunk it was read in.
+    from rotcli.math.rotation import Rotation, Similarity
+
+    rng = np.random.default_rng(12)
+    pts = rng.uniform(0, 1e6, (997, 3)) + [500000, 4250000, 0]
+    sim = Similarity(Rotation.from_opk([1.2, -0.7, 35.5]), translation=(-5e5, -4.25e6, 0))
+    whole = sim.apply(pts)
+    for step in (1, 7, 64):
+        parts = np.concatenate([sim.apply(pts[i:i + step]) for i in range(0, len(pts), step)])
+        assert np.array_equal(parts, whole)
+    r = sim.rotation.as_matrix()
+    expect = np.stack([(r[i, 0] * pts[:, 0] + r[i, 1] * pts[:, 1]) + r[i, 2] * pts[:, 2]
+                       for i in range(3)], axis=1)
+    assert np.array_equal(sim.rotation.apply(pts), expect)
