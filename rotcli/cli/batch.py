@@ -42,7 +42,7 @@ from rotcli.cli.options import point_file_options_from
 from rotcli.cli.pointfile import progress_bar, report_to_stderr
 from rotcli.errors import DataError
 
-__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_job", "job_in_worker",
+__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_job", "job_in_worker", "is_las",
            "output_name", "expand_inputs", "cpu_count"]
 
 _CSV_ONLY = (("delimiter", "-d/--delimiter"), ("header", "--header/--no-header"),
@@ -103,7 +103,8 @@ def cpu_count() -> int:
     return os.cpu_count() or 1
 
 
-def _is_las(path, file_format) -> bool:
+def is_las(path, file_format) -> bool:
+    """Whether ``path`` is read as LAS/LAZ (``--format``, else its extension)."""
     from rotcli.io.las import is_las_path
 
     return file_format == "las" if file_format else is_las_path(path)
@@ -146,7 +147,7 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
     """Run ``recipe`` on one file; errors propagate (DataError, OSError)."""
     result = JobResult(source, output)
     transform = recipe.make()
-    if _is_las(source, spec.file_format):
+    if is_las(source, spec.file_format):
         from rotcli.io.las import process_las
 
         if source == "-":
@@ -205,7 +206,7 @@ def _spec(kwargs: dict, inputs: list[str], file_format) -> JobSpec:
     """Check the format-specific options against the inputs, build the JobSpec."""
     from rotcli.io.las import LasOptions
 
-    kinds = {_is_las(p, file_format) for p in inputs}
+    kinds = {is_las(p, file_format) for p in inputs}
     if True not in kinds:
         for key, flag in _LAS_ONLY:
             if kwargs.get(key) is not None:

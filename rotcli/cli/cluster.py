@@ -17,12 +17,15 @@ Conventions
 from __future__ import annotations
 
 
-from rotcli.errors import DataError
+import os
 
-__all__ = ["CONNECT_TIMEOUT", "BLOCK_SIZE", "INSTALL_HINT", "connect", "run_on_cluster"]
+from rotcli.errors import DataError
+from rotcli.io.blocks import BLOCK_SIZE
+
+__all__ = ["CONNECT_TIMEOUT", "BLOCK_SIZE", "INSTALL_HINT", "connect", "run_on_cluster",
+           "block_job"]
 
 CONNECT_TIMEOUT = 5
-BLOCK_SIZE = 64 << 20
 INSTALL_HINT = "--scheduler needs dask.distributed: pip install 'rotcli[dask]'"
 
 
@@ -47,6 +50,10 @@ def run_on_cluster(address: str, recipe, spec, pairs):
     try:
         from distributed import as_completed
 
+        if len(pairs) == 1 and _blocked(recipe, spec, pairs[0][0]):
+            yield _run_blocks(client, recipe, spec, *pairs[0])
+            return
+
         futures = client.map(job_in_worker, [recipe] * len(pairs), [spec] * len(pairs),
                              [src for src, _ in pairs], [dst for _, dst in pairs], pure=False)
         where = {fut.key: pair for fut, pair in zip(futures, pairs)}
@@ -60,3 +67,71 @@ def run_on_cluster(address: str, recipe, spec, pairs):
                 yield fut.result()
     finally:
         client.close()
+
+
+def _blocked(recipe, spec, source: str) -> bool:
+    from rotcli.cli.batch import is_las
+
+    return (not is_las(source, spec.file_format) and os.path.isfile(source)
+            and os.path.getsize(source) > BLOCK_SIZE)
+
+
+def block_job(recipe, path: str, start: int, end: int, first_line: int, layout):
+    """One block of a big file, on a worker: :func:`rotcli.io.blocks.run_block`."""
+    from rotcli.io.blocks import run_block
+
+    return run_block(path, start, end, first_line, layout, recipe.make())
+
+
+def _run_blocks(client, recipe, spec, source: str, output: str):
+    """One big delimited-text file, block by block; the output written here, in order."""
+    from rotcli.cli.batch import JobResult
+    from rotcli.io import atomic_output, check_not_input, source_name
+    from rotcli.io.blocks import count_lines, plan_blocks, write_blocks
+    from rotcli.io.records import DEFAULT_COLUMNS
+
+    reports: list[str] = []
+    try:
+        check_not_input(output, source)
+        plan = plan_blocks(source, spec.csv, default_columns=recipe.default_columns
+                           or DEFAULT_COLUMNS, dims=recipe.dims,
+                           block_size=BLOCK_SIZE)   # read here at run time: tests shrink it
+        if plan is None:   # nothing to transform: one ordinary job
+            from rotcli.cli.batch import job_in_worker
+
+            return client.submit(job_in_worker, recipe, spec, source, output,
+                                 pure=False).result()
+        lay = plan.layout
+        recipe.check_columns(lay.k, tuple(str(x) for x in lay.labels), source_name(source))
+        starts = [a for a, _ in plan.blocks]
+        ends = [b for _, b in plan.blocks]
+        counts = client.gather(client.map(count_lines, [source] * len(starts), starts, ends,
+                                          pure=False))
+        firsts, line = [], plan.first_line
+        for n in counts:
+            firsts.append(line)
+            line += n
+        window = 2 * max(len(client.scheduler_info().get("workers", {})), 1)
+        jobs = list(zip(starts, ends, firsts))
+
+        def outputs():
+            pending = []
+            for start, end, first in jobs:
+                pending.append(client.submit(block_job, recipe, source, start, end, first,
+                                             lay, pure=False))
+                if len(pending) >= window:
+                    yield pending.pop(0).result()
+            try:
+                while pending:
+                    yield pending.pop(0).result()
+            finally:
+                for fut in pending:
+                    fut.cancel()
+
+        with atomic_output(output) as fh:
+            rows, skipped = write_blocks(plan, outputs(), fh, report=reports.append)
+    except (DataError, OSError, MemoryError) as err:
+        from rotcli.cli.main import error_text
+
+        return JobResult(source, output, reports=reports, error=error_text(err))
+    return JobResult(source, output, rows=rows, skipped=skipped, reports=reports)

@@ -137,3 +137,58 @@ def test_rotcli_dask_without_dask(monkeypatch):
     monkeypatch.delitem(sys.modules, "rotcli.dask", raising=False)
     with pytest.raises(ImportError, match=r"pip install 'rotcli\[dask\]'"):
         import rotcli.dask  # noqa: F401
+
+
+def big_csv(path, rows=6000, bad_line=None):
+    rng = np.random.default_rng(8)
+    pts = (rng.uniform(0, 1000, (rows, 3)) + [500000, 4250000, 0]).tolist()
+    lines = ["# survey 2026", "id;x;y;z;note"]
+    for i, (a, b, c) in enumerate(pts):
+        end = "\r" if i % 97 == 0 else ""
+        lines.append(f'P{i};{a!r};{b!r};{c!r};"gate; {i}"{end}')
+        if i % 500 == 0:
+            lines += ["", "# block note"]
+    if bad_line is not None:
+        lines[bad_line - 1] = "Pbad;1;2;oops;x"
+    path.write_bytes("\n".join(lines).encode())   # no newline after the last line
+    return path
+
+
+@pytest.mark.parametrize("precision", [None, "3"])
+def test_one_big_csv_in_blocks_is_byte_identical(tmp_path, capsys, scheduler, monkeypatch,
+                                                 precision):
+    import rotcli.cli.cluster
+
+    src = big_csv(tmp_path / "big.csv")
+    assert src.stat().st_size > 5 * 40000
+    monkeypatch.setattr(rotcli.cli.cluster, "BLOCK_SIZE", 40000)
+    extra = ("--precision", precision) if precision else ()
+    code, _, err = run(capsys, "transform", src, *OPK, *extra, "-o", tmp_path / "local.csv")
+    assert code == 0, err
+    code, _, err = run(capsys, "transform", src, *OPK, *extra, "-o", tmp_path / "cluster.csv",
+                       "--scheduler", scheduler)
+    assert code == 0, err
+    assert "1 file: 1 written, 0 failed, 6000 points" in err
+    assert (tmp_path / "cluster.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+
+
+def test_blocks_name_the_same_bad_line_as_a_local_run(tmp_path, capsys, scheduler, monkeypatch):
+    import rotcli.cli.cluster
+
+    src = big_csv(tmp_path / "big.csv", bad_line=5000)
+    monkeypatch.setattr(rotcli.cli.cluster, "BLOCK_SIZE", 40000)
+    code, _, local = run(capsys, "transform", src, *OPK, "-o", tmp_path / "local.csv")
+    assert code == 1
+    code, _, err = run(capsys, "transform", src, *OPK, "-o", tmp_path / "cluster.csv",
+                       "--scheduler", scheduler)
+    assert code == 1
+    assert local.splitlines()[0] in err.splitlines()
+    assert ":5000: column 'z': cannot parse 'oops' as a number" in local
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.csv"]
+    code, _, local = run(capsys, "transform", src, *OPK, "--skip-invalid",
+                         "-o", tmp_path / "local.csv")
+    code2, _, err = run(capsys, "transform", src, *OPK, "--skip-invalid",
+                        "-o", tmp_path / "cluster.csv", "--scheduler", scheduler)
+    assert code == code2 == 0
+    assert local.splitlines() == err.splitlines()[:len(local.splitlines())]
+    assert (tmp_path / "cluster.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
