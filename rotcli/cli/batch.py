@@ -42,7 +42,7 @@ from rotcli.cli.options import point_file_options_from
 from rotcli.cli.pointfile import progress_bar, report_to_stderr
 from rotcli.errors import DataError
 
-__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_job", "job_in_worker", "is_las",
+__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_files", "run_job", "job_in_worker", "is_las",
            "output_name", "expand_inputs", "cpu_count"]
 
 _CSV_ONLY = (("delimiter", "-d/--delimiter"), ("header", "--header/--no-header"),
@@ -61,6 +61,13 @@ class Recipe:
     default_columns = None          # None: the io layer's defaults
     processes = True                # one big CSV: the engine may fork workers (not with pyproj)
     units = "m"                     # unit of the output coordinates, for LAS messages
+    noun = ("row", "rows")          # what is skipped and counted, for the messages
+
+    def run(self, spec: "JobSpec", source: str, output, *, report, progress=None,
+            processes: bool = False) -> "JobResult":
+        """The whole job on one file (default: a point file, :func:`run_job`)."""
+        return run_job(self, spec, source, output, report=report, progress=progress,
+                       processes=processes)
 
     def make(self):
         """The vectorised transform ``f((n, k) float64) -> (n, k) | RowResult``."""
@@ -183,10 +190,10 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
 
 
 def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> JobResult:
-    """:func:`run_job` in a worker: messages collected, a bad file becomes ``error``."""
+    """:meth:`Recipe.run` in a worker: messages collected, a bad file becomes ``error``."""
     reports: list[str] = []
     try:
-        result = run_job(recipe, spec, source, output, report=reports.append)
+        result = recipe.run(spec, source, output, report=reports.append)
     except (DataError, OSError, MemoryError) as err:
         result = JobResult(source, output, error=error_text(err))
     result.reports = reports
@@ -197,9 +204,9 @@ def _las_line(result: JobResult, units: str) -> str:
     return f"largest quantisation error {result.max_error:.3g} {units}"
 
 
-def _skipped_line(count: int) -> None:
+def _skipped_line(count: int, noun=("row", "rows")) -> None:
     if count:
-        report_to_stderr(f"skipped {count} invalid {'row' if count == 1 else 'rows'}")
+        report_to_stderr(f"skipped {count} invalid {noun[0] if count == 1 else noun[1]}")
 
 
 def _spec(kwargs: dict, inputs: list[str], file_format) -> JobSpec:
@@ -248,14 +255,23 @@ def run_points(kwargs: dict, recipe: Recipe) -> None:
 
     Pops those values from ``kwargs``; exits with 1 when a file of several failed.
     """
+    file_format = kwargs.pop("file_format")
+    file_format = file_format.lower() if file_format else None
+    run_files(kwargs, recipe, lambda inputs: _spec(kwargs, inputs, file_format))
+
+
+def run_files(kwargs: dict, recipe: Recipe, make_spec=lambda inputs: None) -> None:
+    """Run ``recipe`` on the inputs of :func:`~rotcli.cli.options.fan_out_options`.
+
+    Pops those values from ``kwargs``; ``make_spec(inputs)`` gives the JobSpec
+    (after the inputs are known).  Exits with 1 when a file of several failed.
+    """
     inputs = expand_inputs(kwargs.pop("files"))
     output = kwargs.pop("output")
     out_dir = kwargs.pop("out_dir")
     suffix = kwargs.pop("suffix")
     jobs = kwargs.pop("jobs")
     scheduler = kwargs.pop("scheduler")
-    file_format = kwargs.pop("file_format")
-    file_format = file_format.lower() if file_format else None
     if out_dir is None:
         if len(inputs) > 1:
             raise click.UsageError("several inputs need --out-dir DIR")
@@ -264,7 +280,7 @@ def run_points(kwargs: dict, recipe: Recipe) -> None:
                 raise click.UsageError(f"{flag} goes with --out-dir")
     elif output is not None:
         raise click.UsageError("-o is for one input without --out-dir; give one or the other")
-    spec = _spec(kwargs, inputs, file_format)
+    spec = make_spec(inputs)
     if out_dir is None and scheduler is None:
         _run_one(recipe, spec, inputs[0], output)
         return
@@ -287,13 +303,13 @@ def run_points(kwargs: dict, recipe: Recipe) -> None:
 
 def _run_one(recipe: Recipe, spec: JobSpec, source: str, output) -> None:
     with progress_bar(source) as progress:
-        result = run_job(recipe, spec, source, output, report=report_to_stderr,
-                         progress=progress, processes=recipe.processes)
+        result = recipe.run(spec, source, output, report=report_to_stderr, progress=progress,
+                            processes=recipe.processes)
     if result.max_error is not None:
         if result.note:
             report_to_stderr(f"{source}: {result.note}")
         report_to_stderr(f"{source}: {result.rows} points, {_las_line(result, recipe.units)}")
-    _skipped_line(result.skipped)
+    _skipped_line(result.skipped, recipe.noun)
 
 
 def _run_local(recipe, spec, pairs, workers):
@@ -356,9 +372,10 @@ def _summarise(results, recipe: Recipe, total: int, start: float) -> None:
             report_to_stderr(f"{res.source}: {res.note}")
         if res.max_error is not None:
             max_error = res.max_error if max_error is None else max(max_error, res.max_error)
-    _skipped_line(skipped)
+    _skipped_line(skipped, recipe.noun)
+    counted = "points" if recipe.noun[0] == "row" else recipe.noun[1]
     line = (f"{total} {'file' if total == 1 else 'files'}: {written} written, {failed} failed, "
-            f"{rows} points, {time.perf_counter() - start:.1f} s")
+            f"{rows} {counted}, {time.perf_counter() - start:.1f} s")
     if max_error is not None:
         line += f", LAS/LAZ {_las_line(JobResult('', '', max_error=max_error), recipe.units)}"
     report_to_stderr(line)

@@ -34,6 +34,7 @@ __all__ = [
     "format_option",
     "point_file_options",
     "many_files_options",
+    "fan_out_options",
     "point_format_options",
     "precision_option",
     "point_file_options_from",
@@ -293,10 +294,9 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
-def many_files_options(func):
-    """Point-file options for several inputs (SPEC §8): ``FILE...`` (or a quoted glob),
-    ``-o``, ``--out-dir``, ``--suffix``, ``-j``, ``--scheduler``, ``--format``,
-    ``--las-scale``, ``--las-offset``, plus ``--precision`` and :func:`point_format_options`."""
+def fan_out_options(func):
+    """Several inputs (SPEC §8): ``FILE...`` (or a quoted glob), ``-o``, ``--out-dir``,
+    ``--suffix``, ``-j``, ``--scheduler``."""
     return _compose(
         click.argument("files", nargs=-1, type=click.Path(allow_dash=True)),
         click.option("-o", "--output", default=None, type=click.Path(allow_dash=True,
@@ -313,6 +313,14 @@ def many_files_options(func):
         click.option("--scheduler", default=None, metavar="ADDRESS",
                      help="Run the per-file jobs on this dask.distributed scheduler "
                           "(e.g. tcp://host:8786; needs rotcli[dask] and shared files)."),
+    )(func)
+
+
+def many_files_options(func):
+    """Point-file options for several inputs: :func:`fan_out_options`, ``--format``,
+    ``--las-scale``, ``--las-offset``, ``--precision`` and :func:`point_format_options`."""
+    return _compose(
+        fan_out_options,
         click.option("--format", "file_format", type=click.Choice(["csv", "las"],
                      case_sensitive=False), default=None,
                      help="Point-file format (default: .las/.laz names are LAS/LAZ, others "

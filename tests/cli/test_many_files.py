@@ -124,3 +124,25 @@ def test_many_las_files_with_workers(tmp_path, capsys):
         b = laspy.read(tmp_path / f"single_{s.name}")
         assert np.array_equal(a.points.array, b.points.array)
         assert np.array_equal(xyz(a), xyz(b))
+
+
+def test_poses_in_several_files(tmp_path, capsys):
+    from test_poses_cli import COLMAP   # noqa: E402  (a COLMAP images.txt of that test module)
+
+    srcs = []
+    for i in range(3):
+        d = tmp_path / f"block{i}"
+        d.mkdir()
+        (d / f"images{i}.txt").write_text(COLMAP)
+        srcs.append(d / f"images{i}.txt")
+    code, _, err = run(capsys, "poses", str(tmp_path / "block*" / "images*.txt"), "--to",
+                       "nerfstudio", "--out-dir", tmp_path / "out", "--suffix", "_ns", "-j", 2)
+    assert code == 0, err
+    assert "3 files: 3 written, 0 failed, " in err and " cameras, " in err
+    for i, s in enumerate(srcs):
+        res = invoke("poses", s, "--to", "nerfstudio", "-o", tmp_path / f"single{i}.json")
+        assert res.exit_code == 0, res.stderr
+        assert (tmp_path / "out" / f"images{i}_ns.txt").read_bytes() == \
+            (tmp_path / f"single{i}.json").read_bytes()
+    res = invoke("poses", *srcs, "--out-dir", tmp_path / "o2")
+    assert res.exit_code == 2 and "give --to FORMAT with --out-dir" in res.stderr

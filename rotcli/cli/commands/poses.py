@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import click
 
-from rotcli.cli.options import common_options, precision_option
+from rotcli.cli.batch import JobResult, Recipe, run_files
+from rotcli.cli.options import common_options, fan_out_options, precision_option
 from rotcli.errors import DataError
 
-__all__ = ["poses", "convert_pose_file"]
+__all__ = ["poses", "convert_pose_file", "PosesRecipe"]
 
 EXAMPLES = """
 Examples:
@@ -17,6 +20,7 @@ Examples:
   rotcli poses cameras.xml --to pix4d --crs EPSG:32633 -o external.txt
   rotcli poses reconstruction.json --to colmap -o images.bin
   rotcli poses images.txt --to colmap --params fit.json -o geo/images.txt
+  rotcli poses 'blocks/*/images.txt' --to colmap --params fit.json --out-dir geo/ --suffix _geo
 """
 
 _FORMATS = ("colmap", "opensfm", "nerfstudio", "metashape", "pix4d", "bundler", "nvm", "csv")
@@ -62,20 +66,47 @@ def convert_pose_file(source, output, *, to: str, from_: str | None = None, opti
     return len(poses)
 
 
+@dataclass(frozen=True)
+class PosesRecipe(Recipe):
+    """One pose file converted (the fields of :class:`rotcli.io.poses.PoseOptions` but
+    ``report``, which is the runner's); picklable for worker processes."""
+
+    to: str
+    from_: str | None = None
+    crs: str | None = None
+    similarity: object = None
+    inverse: bool = False
+    options: dict | None = None
+    noun = ("camera", "cameras")
+    processes = False
+
+    def run(self, spec, source, output, *, report, progress=None, processes=False):
+        import rotcli.io.poses as rp
+
+        skipped = []
+
+        def relay(message: str) -> None:
+            if message.startswith("skipped:"):
+                skipped.append(message)
+            report(message)
+
+        options = rp.PoseOptions(report=relay, **(self.options or {}))
+        n = convert_pose_file(source, "-" if output is None else output, to=self.to,
+                              from_=self.from_, options=options, crs=self.crs,
+                              similarity=self.similarity, inverse=self.inverse)
+        return JobResult(source, output, rows=n, skipped=len(skipped))
+
+
 def _name(path) -> str:
     return "<stdin>" if path in (None, "-") else str(path)
 
 
 @click.command(epilog=EXAMPLES)
-@click.argument("file", required=False, default="-", type=click.Path(allow_dash=True))
+@fan_out_options
 @click.option("--to", "to", type=click.Choice(_FORMATS, case_sensitive=False), default=None,
               help="Format written (default: told from the -o name).")
 @click.option("--from", "from_", type=click.Choice(_FORMATS, case_sensitive=False), default=None,
               help="Format read (default: told from the name and content of FILE).")
-@click.option("-o", "--output", default="-", show_default=True,
-              type=click.Path(allow_dash=True, dir_okay=False),
-              help="Output file ('-' for standard output); written atomically. COLMAP: a name "
-                   "ending in .bin writes images.bin.")
 @click.option("--crs", default=None, metavar="CRS",
               help="Write a geocentric/topocentric world (Metashape georeferenced, OpenSfM "
                    "with reference_lla) in this CRS: positions by PROJ, rotations in its grid "
@@ -102,24 +133,27 @@ def _name(path) -> str:
               help="Replace matrices that are not orthonormal by the nearest rotation (SVD).")
 @precision_option
 @common_options
-def poses(file, to, from_, output, crs, params, inverse, pose, camera_axes, position, skip_invalid,
-          normalize, orthonormalize, precision):
-    """Convert the camera poses of FILE (or standard input) between formats.
+def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_invalid,
+          normalize, orthonormalize, precision, **kwargs):
+    """Convert the camera poses of FILE... (or standard input) between formats.
 
     One internal pose per camera: the camera→world rotation in photogrammetric
     axes (x right, y up, z back; this is R_ΩΦΚ) and the centre C.  COLMAP and
     NVM store world→camera in computer-vision axes (x right, y down, z
     forward): R_COLMAP = D·R_ΩΦΚᵀ with D = diag(1, −1, −1); nerfstudio's 3×3
     block is R_ΩΦΚ.  Formats: colmap, opensfm, nerfstudio, metashape, pix4d,
-    bundler, nvm, csv.  Local worlds are kept as they are.
+    bundler, nvm, csv.  Local worlds are kept as they are.  Several files go
+    to --out-dir (-o COLMAP name rules do not apply there: give --to).
     """
     import rotcli.io.poses as rp
-    from rotcli.cli.pointfile import report_to_stderr
 
     if inverse and params is None:
         raise click.UsageError("--inverse needs --params")
+    output = kwargs.get("output")
     if to is None:
-        to = rp.output_format(output)
+        if kwargs.get("out_dir") is not None:
+            raise click.UsageError("give --to FORMAT with --out-dir")
+        to = rp.output_format(output or "-")
         if to is None:
             raise click.UsageError("give --to FORMAT (the -o name does not tell it)")
     similarity = None
@@ -127,18 +161,7 @@ def poses(file, to, from_, output, crs, params, inverse, pose, camera_axes, posi
         from rotcli.io.params import read_params
 
         similarity = read_params(params).similarity
-    skipped = []
-
-    def report(message: str) -> None:
-        if message.startswith("skipped:"):
-            skipped.append(message)
-        report_to_stderr(message)
-
-    options = rp.PoseOptions(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
-                             orthonormalize=orthonormalize, report=report, pose=pose,
-                             camera_axes=camera_axes, position=position)
-    convert_pose_file(file, output, to=to, from_=from_, options=options, crs=crs,
-                      similarity=similarity, inverse=inverse)
-    if skipped:
-        noun = "camera" if len(skipped) == 1 else "cameras"
-        report_to_stderr(f"skipped {len(skipped)} invalid {noun}")
+    options = dict(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
+                   orthonormalize=orthonormalize, pose=pose, camera_axes=camera_axes,
+                   position=position)
+    run_files(kwargs, PosesRecipe(to, from_, crs, similarity, inverse, options))
