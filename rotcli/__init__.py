@@ -39,6 +39,11 @@ _LAZY = {
     "read_params": "rotcli.io.params",
     "write_params": "rotcli.io.params",
     "Params": "rotcli.io.params",
+    "Poses": "rotcli.math.pose",
+    "read_poses": "rotcli.io.poses",
+    "write_poses": "rotcli.io.poses",
+    "PoseOptions": "rotcli.io.poses",
+    "POSE_FORMATS": "rotcli.io.poses",
 }
 
 __all__ = [

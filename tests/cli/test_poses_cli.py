@@ -116,3 +116,16 @@ def test_subprocess_binary_round_trip(tmp_path):
     assert back.returncode == 0, back.stderr
     assert back.stdout.splitlines()[3].split()[9] == "nadir.jpg"
     assert back.stdout.splitlines()[4] == "10.5 20.5 -1"
+
+
+def test_cli_crs_writes_grid_positions(tmp_path, capsys):
+    rec = [{"cameras": {}, "reference_lla": {"longitude": 15.0, "latitude": 45.0, "altitude": 0.0},
+            "shots": {"a.jpg": {"camera": "c", "rotation": [np.pi, 0, 0],
+                                "translation": [0, 0, 100.0]}}}]
+    path = tmp_path / "reconstruction.json"
+    path.write_text(json.dumps(rec))
+    code, out, err = run(capsys, "poses", path, "--to", "pix4d", "--crs", "EPSG:32633")
+    assert code == 0, err
+    row = out.splitlines()[1].split()
+    np.testing.assert_allclose(np.array(row[1:4], float), [500000.0, 4982950.4, 100.0], atol=0.1)
+    np.testing.assert_allclose(np.array(row[4:7], float), [0, 0, 0], atol=1e-9)

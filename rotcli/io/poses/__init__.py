@@ -54,11 +54,14 @@ from rotcli.errors import DataError
 from rotcli.io.poses import bundler, colmap, metashape, nerfstudio, nvm, opensfm, opk_text
 from rotcli.io.poses.base import PoseFormat, PoseOptions
 
-__all__ = ["FORMATS", "PoseFormat", "PoseOptions", "register", "detect_format", "read_poses",
+__all__ = ["FORMATS", "POSE_FORMATS", "PoseFormat", "PoseOptions", "register", "detect_format", "read_poses",
            "write_poses", "output_format"]
 
 #: name → format record; the one place that lists the formats.
 FORMATS: dict[str, PoseFormat] = {}
+
+
+POSE_FORMATS = FORMATS   # the name under which ``rotcli`` exports the registry
 
 
 def register(fmt: PoseFormat) -> None:
