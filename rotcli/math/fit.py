@@ -108,7 +108,10 @@ __all__ = [
     "COINCIDENT_RTOL",
     "RANK_RTOL",
     "SimilarityFit",
+    "check_finite",
     "fit_similarity",
+    "normalised_weights",
+    "weighted_centre",
 ]
 
 #: A cloud is "coincident" when its RMS spread about the centroid is at most
@@ -253,12 +256,12 @@ def fit_similarity(source, target, *, weights=None, with_scale=True) -> Similari
     n = x.shape[0]
     if n < 3:
         raise DataError(f"need at least 3 point pairs, got {n}")
-    _check_finite(x, "source")
-    _check_finite(X, "target")
-    p = _normalised_weights(weights, n)
+    check_finite(x, "source")
+    check_finite(X, "target")
+    p = normalised_weights(weights, n)
 
-    mu_x, xc = _centre(x, p)
-    mu_X, Xc = _centre(X, p)
+    mu_x, xc = weighted_centre(x, p)
+    mu_X, Xc = weighted_centre(X, p)
 
     # Weighted second moments: 3x3 matrices, one BLAS product each.
     if p is None:
@@ -336,7 +339,8 @@ def _as_points(a, name: str) -> np.ndarray:
     return arr
 
 
-def _check_finite(a: np.ndarray, name: str) -> None:
+def check_finite(a: np.ndarray, name: str) -> None:
+    """DataError naming the first row of `a` with a NaN or infinity."""
     if np.isfinite(a).all():
         return
     bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
@@ -347,8 +351,15 @@ def _check_finite(a: np.ndarray, name: str) -> None:
     )
 
 
-def _normalised_weights(weights, n: int) -> np.ndarray | None:
-    """Weights scaled to sum 1, or None for equal weights."""
+def normalised_weights(weights, n: int, minimum: int = 3) -> np.ndarray | None:
+    """Weights scaled to sum 1, or None for equal weights (DataError on bad
+    weights, or fewer than ``minimum`` positive ones).
+
+    Examples
+    --------
+    >>> normalised_weights([1, 3, 0, 4], 4).tolist()
+    [0.125, 0.375, 0.0, 0.5]
+    """
     if weights is None:
         return None
     w = _as_float_array(weights, "weights", kinds="biuf")  # bool: a mask
@@ -365,15 +376,23 @@ def _normalised_weights(weights, n: int) -> np.ndarray | None:
     positive = int(np.count_nonzero(w))
     if positive == 0:
         raise DataError("weights are all zero")
-    if positive < 3:
-        raise DataError(f"need at least 3 point pairs with positive weight, got {positive}")
+    if positive < minimum:
+        raise DataError(f"need at least {minimum} point pairs with positive weight, "
+                        f"got {positive}")
     # Divide by the max first so that the sum cannot overflow.
     w = w / w.max()
     return w / w.sum()
 
 
-def _centre(a: np.ndarray, p: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted centroid and the centred copy of `a`."""
+def weighted_centre(a: np.ndarray, p: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted centroid and the centred copy of `a` (two passes, see the module docstring).
+
+    Examples
+    --------
+    >>> mu, c = weighted_centre(np.array([[1.0, 2.0], [3.0, 4.0]]), None)
+    >>> mu.tolist(), c.tolist()
+    ([2.0, 3.0], [[-1.0, -1.0], [1.0, 1.0]])
+    """
     # A BLAS matrix-vector product: ~15x faster than a.mean(axis=0) on (N, 3).
     if p is None:
         p = np.full(a.shape[0], 1.0 / a.shape[0])
