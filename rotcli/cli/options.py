@@ -27,6 +27,7 @@ from rotcli.math.units import AngleUnit
 __all__ = [
     "ORIENTATION_OPTIONS",
     "common_options",
+    "operation_options",
     "orientation_options",
     "repair_options",
     "units_options",
@@ -59,12 +60,25 @@ def _compose(*decorators):
 def common_options(func):
     """``--version`` and ``--debug`` on every command (``--debug`` is read from the
     command line by :func:`rotcli.cli.main.main`, before click runs)."""
-    from rotcli import __version__
+    from rotcli.cli.version import version_option
 
     return _compose(
-        click.version_option(__version__, "--version", prog_name="rotcli"),
+        version_option,
         click.option("--debug", is_flag=True, expose_value=False,
                      help="Show a Python traceback on errors."),
+    )(func)
+
+
+def operation_options(func):
+    """``--allow-ballpark`` and ``--show-operation``, for commands that write points moved
+    between CRSs (``reproject``, ``enu``); see :mod:`rotcli.cli.crsops`."""
+    return _compose(
+        click.option("--allow-ballpark", is_flag=True,
+                     help="Accept a less accurate operation when the best one PROJ knows for "
+                          "the CRS pair is not available (a grid is missing); warns with the "
+                          "operation used. Without it that is an error naming the grid."),
+        click.option("--show-operation", is_flag=True,
+                     help="Print the operation PROJ uses (name and accuracy) on stderr."),
     )(func)
 
 
