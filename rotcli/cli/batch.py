@@ -73,6 +73,10 @@ class Recipe:
         """The vectorised transform ``f((n, k) float64) -> (n, k) | RowResult``."""
         raise NotImplementedError
 
+    def bind(self, report):
+        """:meth:`make` for one job whose messages (not about a row) go to ``report``."""
+        return self.make()
+
     def check_columns(self, k: int, names, source: str) -> None:
         """Raise DataError when the selected columns do not suit the transform."""
 
@@ -153,7 +157,7 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
             processes: bool = False) -> JobResult:
     """Run ``recipe`` on one file; errors propagate (DataError, OSError)."""
     result = JobResult(source, output)
-    transform = recipe.make()
+    transform = recipe.bind(report)
     if is_las(source, spec.file_format):
         from rotcli.io.las import process_las
 

@@ -18,7 +18,7 @@ import warnings
 
 import click
 
-from rotcli import __version__
+from rotcli.cli.version import version_option
 from rotcli.errors import DataError
 
 __all__ = ["cli", "main", "error_text"]
@@ -85,7 +85,7 @@ def _available(name: str) -> bool:
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]},
              epilog="Example:\n\n  rotcli convert --opk 10 20 30 --to quat")
-@click.version_option(__version__, "--version", prog_name="rotcli")
+@version_option
 @click.option("--debug", is_flag=True, expose_value=False,
               help="Show a Python traceback on errors.")
 def cli() -> None:

@@ -17,8 +17,14 @@ Conventions shared by every module
   :func:`pyproj.network.set_network_enabled` as the user set them.
 - Camera attitude angles are in radians (the CLI converts units).
 
+- Points that are moved and written (``reproject``, ``to_enu``/``from_enu``)
+  use the best operation PROJ knows for their area, or raise
+  :class:`~rotcli.geodesy.operations.OperationNotBestError` (a grid is
+  missing) unless ``allow_ballpark=True``; camera positions read only for the
+  meridian convergence accept any operation.
+
 Modules: :mod:`~rotcli.geodesy.crs`, :mod:`~rotcli.geodesy.enu`,
-:mod:`~rotcli.geodesy.attitude`.
+:mod:`~rotcli.geodesy.attitude`, :mod:`~rotcli.geodesy.operations`.
 """
 
 from rotcli.geodesy.attitude import (
@@ -41,9 +47,31 @@ from rotcli.geodesy.attitude import (
 )
 from rotcli.geodesy.crs import parse_crs, reproject, transformer
 from rotcli.geodesy.enu import enu_matrix, from_enu, to_enu
+from rotcli.geodesy.operations import (
+    Operation,
+    OperationNotBestError,
+    area_bounds,
+    bounds_text,
+    geographic,
+    network_enabled,
+    operation_for,
+    outside_area,
+    proj_versions,
+    require_best,
+)
 
 __all__ = [
     "C_BB",
+    "Operation",
+    "OperationNotBestError",
+    "area_bounds",
+    "bounds_text",
+    "geographic",
+    "network_enabled",
+    "operation_for",
+    "outside_area",
+    "proj_versions",
+    "require_best",
     "camera_gimbal_from_opk",
     "camera_opk_from_gimbal",
     "camera_opk_from_ypr",

@@ -379,8 +379,9 @@ def positions_to_crs(x, y, position_crs, crs) -> tuple[np.ndarray, np.ndarray, n
     """
     pts = np.column_stack(np.broadcast_arrays(np.asarray(x, dtype=np.float64).reshape(-1),
                                               np.asarray(y, dtype=np.float64).reshape(-1)))
+    # positions only give the meridian convergence: any available operation will do
     out, invalid = reproject(pts, parse_crs(position_crs, option="--position-crs"),
-                             parse_crs(crs, option="--crs"))
+                             parse_crs(crs, option="--crs"), allow_ballpark=True)
     return out[:, 0], out[:, 1], invalid
 
 
@@ -422,7 +423,8 @@ def meridian_convergence(crs, x, y, *, position_crs=None, warn: bool = True) -> 
     ys = np.asarray(y, dtype=np.float64).reshape(-1)
     src = world if position_crs is None else parse_crs(position_crs, option="--position-crs")
     # get_factors wants lon/lat on the projection's own geodetic CRS.
-    lonlat, invalid = reproject(np.column_stack(np.broadcast_arrays(xs, ys)), src, geodetic)
+    lonlat, invalid = reproject(np.column_stack(np.broadcast_arrays(xs, ys)), src, geodetic,
+                                allow_ballpark=True)   # a metre moves γ by << 1e-6°
     lon = np.where(invalid, 0.0, lonlat[:, 0])
     lat = np.where(invalid, 0.0, lonlat[:, 1])
     try:

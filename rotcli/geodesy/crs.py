@@ -134,12 +134,16 @@ def _as_points(points, name: str = "points") -> np.ndarray:
     return arr
 
 
-def reproject(points, from_crs, to_crs) -> tuple[np.ndarray, np.ndarray]:
+def reproject(points, from_crs, to_crs, *, allow_ballpark: bool = False, on_operation=None,
+              lonlat=None) -> tuple[np.ndarray, np.ndarray]:
     """Transform points from one CRS to another (x = easting/longitude first).
 
     One pyproj call for the whole array.  Works for 2-D (x, y) and 3-D
     (x, y, z) points; for 3-D points between CRSs without a vertical axis the
-    z value passes through unchanged.
+    z value passes through unchanged.  The operation is PROJ's own choice; it is
+    first checked (:mod:`rotcli.geodesy.operations`) to be the best PROJ knows
+    for the area of the points, else :class:`~rotcli.geodesy.operations.OperationNotBestError`
+    (a grid is missing) unless ``allow_ballpark``.
 
     Parameters
     ----------
@@ -147,6 +151,13 @@ def reproject(points, from_crs, to_crs) -> tuple[np.ndarray, np.ndarray]:
         Coordinates in ``from_crs``, axis order x, y[, z].
     from_crs, to_crs : str or pyproj.CRS
         Any CRS pyproj accepts (see the module glossary).
+    allow_ballpark : bool
+        Accept an operation that is not the best one (the caller says so).
+    on_operation : callable, optional
+        Called with the :class:`~rotcli.geodesy.operations.Operation` used.
+    lonlat : ndarray (N, 2), optional
+        The points' :func:`~rotcli.geodesy.operations.geographic` positions, when
+        the caller has them already (they give the area the operation is judged for).
 
     Returns
     -------
@@ -159,6 +170,8 @@ def reproject(points, from_crs, to_crs) -> tuple[np.ndarray, np.ndarray]:
     ------
     rotcli.errors.DataError
         Unknown CRS, or no transformation between the CRSs.
+    rotcli.geodesy.operations.OperationNotBestError
+        The best operation is not available and ``allow_ballpark`` is False.
 
     Examples
     --------
@@ -169,8 +182,18 @@ def reproject(points, from_crs, to_crs) -> tuple[np.ndarray, np.ndarray]:
     >>> bad
     array([False,  True])
     """
+    from rotcli.geodesy.operations import geographic, operation_for, require_best
+
     pts = _as_points(points)
     t = transformer(from_crs, to_crs)
+    if len(pts) and not (allow_ballpark and on_operation is None):
+        if lonlat is None:
+            lonlat = geographic(pts, from_crs)
+        op = operation_for(from_crs, to_crs, lonlat)
+        if not allow_ballpark:
+            require_best(op)
+        if on_operation is not None and op is not None:
+            on_operation(op)
     bad_in = ~np.all(np.isfinite(pts), axis=1)
     # Feed finite placeholders for bad input so PROJ never sees NaN/inf.
     clean = np.where(bad_in[:, None], 0.0, pts)

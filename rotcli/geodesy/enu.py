@@ -151,7 +151,8 @@ def _ecef_to_geodetic(cart: pyproj.Transformer, xyz: np.ndarray) -> tuple[np.nda
     return _cart_transform(cart, xyz, "INVERSE", "from ECEF")
 
 
-def to_enu(points, origin, from_crs="EPSG:4979") -> tuple[np.ndarray, np.ndarray]:
+def to_enu(points, origin, from_crs="EPSG:4979", *, allow_ballpark: bool = False,
+           on_operation=None) -> tuple[np.ndarray, np.ndarray]:
     """Points → local ENU at ``origin``: ``x_enu = R_enu·(X_ecef − X0)``.
 
     Parameters
@@ -164,6 +165,9 @@ def to_enu(points, origin, from_crs="EPSG:4979") -> tuple[np.ndarray, np.ndarray
         of ``from_crs``'s datum.
     from_crs : str or pyproj.CRS
         Default EPSG:4979 (WGS 84 geodetic 3-D).
+    allow_ballpark, on_operation
+        As for :func:`rotcli.geodesy.crs.reproject` (the move to the 3-D
+        geographic CRS of the datum, when there is one).
 
     Returns
     -------
@@ -197,7 +201,11 @@ def to_enu(points, origin, from_crs="EPSG:4979") -> tuple[np.ndarray, np.ndarray
         invalid = ~np.all(np.isfinite(ecef), axis=1)
         ecef[invalid] = np.nan
     else:
-        llh, invalid = (pts, ~np.all(np.isfinite(pts), axis=1)) if crs == geog3d else reproject(pts, crs, geog3d)
+        if crs == geog3d:
+            llh, invalid = pts, ~np.all(np.isfinite(pts), axis=1)
+        else:
+            llh, invalid = reproject(pts, crs, geog3d, allow_ballpark=allow_ballpark,
+                                     on_operation=on_operation)
         ecef, bad = _geodetic_to_ecef(cart, llh)
         invalid = invalid | bad
     x0, _ = _geodetic_to_ecef(cart, o[np.newaxis, :])
@@ -208,7 +216,8 @@ def to_enu(points, origin, from_crs="EPSG:4979") -> tuple[np.ndarray, np.ndarray
     return enu, invalid
 
 
-def from_enu(points_enu, origin, to_crs="EPSG:4979") -> tuple[np.ndarray, np.ndarray]:
+def from_enu(points_enu, origin, to_crs="EPSG:4979", *, allow_ballpark: bool = False,
+             on_operation=None) -> tuple[np.ndarray, np.ndarray]:
     """Local ENU at ``origin`` → points: ``X = X0 + R_enuᵀ·x_enu``, then into ``to_crs``.
 
     The inverse of :func:`to_enu` with the same ``origin`` and CRS.
@@ -221,6 +230,8 @@ def from_enu(points_enu, origin, to_crs="EPSG:4979") -> tuple[np.ndarray, np.nda
         (lon, lat, h), degrees and metres, on the ellipsoid of ``to_crs``'s datum.
     to_crs : str or pyproj.CRS
         Default EPSG:4979; EPSG:4978 gives ECEF.
+    allow_ballpark, on_operation
+        As for :func:`to_enu`.
 
     Returns
     -------
@@ -252,7 +263,8 @@ def from_enu(points_enu, origin, to_crs="EPSG:4979") -> tuple[np.ndarray, np.nda
         if crs == geog3d:
             out = llh
         else:
-            out, bad = reproject(llh, geog3d, crs)
+            out, bad = reproject(llh, geog3d, crs, allow_ballpark=allow_ballpark,
+                                 on_operation=on_operation)
             invalid = invalid | bad
     out = np.array(out, dtype=np.float64)
     out[invalid] = np.nan

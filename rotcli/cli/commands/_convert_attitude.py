@@ -89,6 +89,14 @@ def convert_attitude_file(from_: str, to: str, *, keep: bool, crs, position_colu
 
     world = projected_crs(crs, option="--crs")
     pos_crs = parse_crs(position_crs, option="--position-crs") if position_crs else None
+    from rotcli.cli.crsops import area_notices
+    from rotcli.geodesy import geographic
+
+    # camera positions that cannot be in --crs (lon/lat read as metres, x/y swapped...)
+    outside = area_notices([(world, "--crs")])
+
+    def position_notices(x, y):
+        return outside(geographic(np.column_stack([x, y]), pos_crs or world))
     # The conformality warning of meridian_convergence: once, not once per chunk.
     first = threading.Lock()
     warned = [False]
@@ -135,7 +143,7 @@ def convert_attitude_file(from_: str, to: str, *, keep: bool, crs, position_colu
                 return _rot(i) if _bad_rot[i] else _BAD_POSITION
         return RowResult(values=out, invalid=bad if bad.any() else None,
                          invalid_reason=_Reasons(len(values), describe),
-                         warnings=[(locked & ~bad, reason)])
+                         warnings=[(locked & ~bad, reason)], notices=position_notices(x, y))
 
     kwargs["columns"] = (*columns, *positions)
     run_point_file(kwargs, convert_rows, edit=ColumnEdit(edit_mode, tuple(names), context=2),

@@ -8,7 +8,7 @@ import numpy as np
 from dataclasses import dataclass
 
 from rotcli.cli.batch import Recipe, run_points
-from rotcli.cli.options import common_options, many_files_options
+from rotcli.cli.options import common_options, many_files_options, operation_options
 from rotcli.errors import DataError
 from rotcli.io import DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS
 
@@ -22,6 +22,7 @@ Examples:
   rotcli reproject utm.csv --from-crs EPSG:25832 --to-crs EPSG:4937 --precision 9
   rotcli reproject pts.txt --from-crs "+proj=utm +zone=33 +ellps=GRS80" --to-crs EPSG:4258
   rotcli reproject tile.laz --from-crs EPSG:32633 --to-crs EPSG:25833 -o tile_etrs.laz
+  rotcli reproject gnss.csv --from-crs EPSG:4979 --to-crs EPSG:32632+5773 --show-operation
 """
 
 
@@ -32,22 +33,40 @@ class ReprojectRecipe(Recipe):
     from_crs: str
     to_crs: str
     units: str = "m"
+    allow_ballpark: bool = False
+    show_operation: bool = False
     dims = (2, 3)
     processes = False   # pyproj: a PROJ context must not cross a fork
     default_columns = DEFAULT_COLUMNS + GEOGRAPHIC_COLUMNS
 
     def make(self):
-        from rotcli.geodesy import parse_crs, reproject as reproject_points
+        return self.bind(None)
+
+    def bind(self, report):
+        from rotcli.cli.crsops import OperationReporter, area_notices, with_ballpark_hint
+        from rotcli.geodesy import geographic, network_enabled, parse_crs
+        from rotcli.geodesy import reproject as reproject_points
         from rotcli.io import RowResult
 
         source_crs = parse_crs(self.from_crs, option="--from-crs")
         target_crs = parse_crs(self.to_crs, option="--to-crs")
+        reporter = OperationReporter(show=self.show_operation, report=report)
+        notices = area_notices([(source_crs, "--from-crs"), (target_crs, "--to-crs")])
+        cannot = "PROJ cannot transform this point"
+        if network_enabled():
+            cannot += " (PROJ_NETWORK is on: a grid it needs may have failed to download)"
+        allow = self.allow_ballpark
 
         def move(values: np.ndarray):
-            out, invalid = reproject_points(values, source_crs, target_crs)
+            # where the points are: the area their operation is judged for, and checked
+            # against both CRSs' areas of use (one conversion, used twice)
+            lonlat = geographic(values, source_crs)
+            out, invalid = reproject_points(values, source_crs, target_crs,
+                                            allow_ballpark=allow, on_operation=reporter,
+                                            lonlat=lonlat)
             return RowResult(values=out, invalid=invalid if invalid.any() else None,
-                             invalid_reason="PROJ cannot transform this point")
-        return move
+                             invalid_reason=cannot, notices=notices(lonlat))
+        return with_ballpark_hint(move)
 
     def check_columns(self, k: int, names, source: str) -> None:
         from rotcli.geodesy import parse_crs
@@ -69,8 +88,9 @@ class ReprojectRecipe(Recipe):
 @many_files_options
 @click.option("--from-crs", required=True, help="CRS of the points (anything pyproj accepts).")
 @click.option("--to-crs", required=True, help="CRS to write the points in.")
+@operation_options
 @common_options
-def reproject(from_crs, to_crs, **kwargs):
+def reproject(from_crs, to_crs, allow_ballpark, show_operation, **kwargs):
     """Move the points of FILE... (or standard input) from one CRS to another.
 
     Axis order is always x = easting/longitude, y = northing/latitude, z =
@@ -79,10 +99,16 @@ def reproject(from_crs, to_crs, **kwargs):
     or dropped with --skip-invalid.  PROJ's network stays as you set it
     (off unless PROJ_NETWORK=ON).  LAS/LAZ files get --to-crs as their CRS
     record.
+
+    The operation must be the best one PROJ knows for the points' area: when
+    it needs a grid that is not installed (a geoid model, say), that is an
+    error naming the grid, unless --allow-ballpark.  Points outside the area
+    of use of --from-crs or --to-crs are warned about (once per file).
     """
     from rotcli.geodesy import parse_crs, transformer
     source_crs = parse_crs(from_crs, option="--from-crs")
     target_crs = parse_crs(to_crs, option="--to-crs")
     transformer(source_crs, target_crs)  # fail on "no operation" before reading any data
-    recipe = ReprojectRecipe(from_crs, to_crs, units="deg" if target_crs.is_geographic else "m")
+    recipe = ReprojectRecipe(from_crs, to_crs, units="deg" if target_crs.is_geographic else "m",
+                             allow_ballpark=allow_ballpark, show_operation=show_operation)
     run_points(kwargs, recipe)
