@@ -129,3 +129,37 @@ def test_cli_crs_writes_grid_positions(tmp_path, capsys):
     row = out.splitlines()[1].split()
     np.testing.assert_allclose(np.array(row[1:4], float), [500000.0, 4982950.4, 100.0], atol=0.1)
     np.testing.assert_allclose(np.array(row[4:7], float), [0, 0, 0], atol=1e-9)
+
+
+def test_poses_and_points3d_move_together(tmp_path, capsys):
+    """poses --params and transform --params on points3D.txt: every pixel stays put."""
+    import rotcli.io.poses as rp
+
+    src = _write(tmp_path, "images.txt", COLMAP)
+    pts = _write(tmp_path, "points3D.txt",
+                 "# 3D point list with one line of data per point:\n"
+                 "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+                 "1 12.5 18.0 3.0 255 0 0 0.5 1 0\n2 -3.0 4.0 1.0 0 255 0 0.25 1 1 2 0\n")
+    code, out, err = run(capsys, "matrix", "--opk", "3", "-4", "120", "--translation", "5e5",
+                         "4.2e6", "300", "--scale", "1.7", "--format", "json")
+    params = tmp_path / "fit.json"
+    params.write_text(out)
+    geo_images, geo_points = tmp_path / "geo_images.txt", tmp_path / "geo_points3D.txt"
+    assert run(capsys, "poses", src, "--to", "colmap", "--params", params, "-o", geo_images)[0] == 0
+    code, _, err = run(capsys, "transform", pts, "-d", "space", "-c", "2,3,4", "--no-header",
+                       "--params", params, "-o", geo_points)
+    assert code == 0, err
+    assert geo_points.read_text().splitlines()[:2] == pts.read_text().splitlines()[:2]
+    assert geo_points.read_text().splitlines()[2].split()[4:] == ["255", "0", "0", "0.5", "1", "0"]
+
+    def pixels(images, points):
+        poses = rp.read_poses(images)
+        xyz = np.array([ln.split()[1:4] for ln in points.read_text().splitlines()
+                        if ln[0] != "#"], float)
+        out = []
+        for X in xyz:
+            x = poses.camera_coordinates(X, "cv")
+            out.append(x[:, :2] / x[:, 2:])
+        return np.array(out)
+
+    np.testing.assert_allclose(pixels(geo_images, geo_points), pixels(src, pts), atol=1e-9)
