@@ -18,9 +18,12 @@ value
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 __all__ = [
     "RotcliError",
     "DataError",
+    "Problem",
     "RotcliWarning",
     "GimbalLockWarning",
     "RenormalizedWarning",
@@ -87,6 +90,32 @@ class DataError(RotcliError, ValueError):
         if self.column is not None:
             prefix += f"column {self.column!r}: "
         return prefix + self.message
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Why a value is not accepted, in words neutral to the caller.
+
+    ``repair`` names the keyword that would accept the value (``normalize``);
+    ``message`` holds ``{repair}`` where its spelling goes: ``normalize=True``
+    in the library, ``--normalize`` from the command line.
+
+    Examples
+    --------
+    >>> p = Problem("norm 2; use {repair} to accept it", "normalize")
+    >>> p.text(), p.text(cli=True)
+    ('norm 2; use normalize=True to accept it', 'norm 2; use --normalize to accept it')
+    """
+
+    message: str
+    repair: str | None = None
+
+    def text(self, *, cli: bool = False) -> str:
+        """The message with the repair spelled for the library or (``cli``) the CLI."""
+        if self.repair is None:
+            return self.message
+        spelled = "--" + self.repair.replace("_", "-") if cli else f"{self.repair}=True"
+        return self.message.format(repair=spelled)
 
 
 class RotcliWarning(UserWarning):

@@ -97,7 +97,7 @@ def matrix_to_axis_angle(matrix) -> tuple[np.ndarray, np.ndarray]:
     """
     q = matrix_to_quat(matrix)
     v = q[..., 1:]
-    vnorm = np.linalg.norm(v, axis=-1)
+    vnorm = np.hypot(np.hypot(v[..., 0], v[..., 1]), v[..., 2])   # no underflow for tiny angles
     angle = 2.0 * np.arctan2(vnorm, q[..., 0])
     safe = np.where(vnorm > 0, vnorm, 1.0)[..., None]
     axis = np.where(vnorm[..., None] > 0, v / safe, np.asarray(IDENTITY_AXIS))

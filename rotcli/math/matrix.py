@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rotcli.errors import DataError
+from rotcli.errors import DataError, Problem
 
 __all__ = [
     "ORTHONORMAL_TOLERANCE",
@@ -72,18 +72,25 @@ def matrix_problems(matrix, *, tolerance: float = ORTHONORMAL_TOLERANCE) -> np.n
     return ~finite | (orthonormality_error(safe) > tolerance) | (np.linalg.det(safe) <= 0)
 
 
-def describe_matrix_problem(matrix) -> str:
-    """The one-line error text for a single matrix that fails the checks."""
+def describe_matrix_problem(matrix) -> Problem:
+    """Why a single matrix fails the checks (library or CLI wording: :class:`Problem`).
+
+    Examples
+    --------
+    >>> describe_matrix_problem(np.diag([1.0, 1.0, -1.0])).text()
+    'matrix is not a rotation: det = -1 (must be +1; a reflection has -1); use orthonormalize=True for the nearest rotation'
+    """
     m = _as_square(matrix)
     if not np.all(np.isfinite(m)):
-        return "matrix has a non-finite element"
+        return Problem("matrix has a non-finite element")
     err = float(orthonormality_error(m))
     det = float(np.linalg.det(m))
     if err > ORTHONORMAL_TOLERANCE:
-        return (f"matrix is not orthonormal: max|R^T R - I| = {err:.3g} "
-                f"(allowed {ORTHONORMAL_TOLERANCE:g}); use --orthonormalize for the nearest rotation")
-    return (f"matrix is not a rotation: det = {det:.9g} (must be +1; a reflection has -1); "
-            "use --orthonormalize for the nearest rotation")
+        return Problem(f"matrix is not orthonormal: max|R^T R - I| = {err:.3g} "
+                       f"(allowed {ORTHONORMAL_TOLERANCE:g}); use {{repair}} for the nearest rotation",
+                       "orthonormalize")
+    return Problem(f"matrix is not a rotation: det = {det:.9g} (must be +1; a reflection has -1); "
+                   "use {repair} for the nearest rotation", "orthonormalize")
 
 
 def check_rotation_matrix(matrix, *, orthonormalize: bool = False,
@@ -114,7 +121,7 @@ def check_rotation_matrix(matrix, *, orthonormalize: bool = False,
     if np.any(bad):
         first = np.flatnonzero(np.ravel(bad))[0]
         flat = np.reshape(m, (-1,) + m.shape[-2:])
-        raise DataError(describe_matrix_problem(flat[first]), source=source)
+        raise DataError(describe_matrix_problem(flat[first]).text(), source=source)
     return m
 
 

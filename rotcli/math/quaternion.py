@@ -44,7 +44,7 @@ import warnings
 
 import numpy as np
 
-from rotcli.errors import DataError, RenormalizedWarning
+from rotcli.errors import DataError, Problem, RenormalizedWarning
 
 __all__ = [
     "UNIT_TOLERANCE",
@@ -236,7 +236,7 @@ def check_unit_quat(q, *, normalize: bool = False, source: str | None = None) ->
     if np.any(bad):
         first = np.flatnonzero(np.ravel(bad))[0]
         n = float(np.ravel(norm)[first])
-        raise DataError(describe_quat_problem(n), source=source)
+        raise DataError(describe_quat_problem(n).text(), source=source)
     if np.any(np.abs(norm - 1.0) > RENORMALIZE_WARN):
         warnings.warn("quaternion renormalised to unit length", RenormalizedWarning, stacklevel=2)
     return q / norm[..., None]
@@ -260,14 +260,20 @@ def quat_norm_problems(q, *, normalize: bool = False) -> np.ndarray:
     return bad
 
 
-def describe_quat_problem(norm: float) -> str:
-    """The error text for a quaternion of this norm (see :func:`quat_norm_problems`)."""
+def describe_quat_problem(norm: float) -> Problem:
+    """Why a quaternion of this norm is refused (see :func:`quat_norm_problems`).
+
+    Examples
+    --------
+    >>> describe_quat_problem(2.0).text(cli=True)
+    'quaternion is not unit: norm 2 (allowed 1 ± 1e-06); use --normalize to accept it'
+    """
     if norm == 0:
-        return "the zero quaternion is not a rotation"
+        return Problem("the zero quaternion is not a rotation")
     if not np.isfinite(norm):
-        return "quaternion has a non-finite component"
-    return (f"quaternion is not unit: norm {norm:.9g} (allowed 1 ± {UNIT_TOLERANCE:g}); "
-            "use --normalize to accept it")
+        return Problem("quaternion has a non-finite component")
+    return Problem(f"quaternion is not unit: norm {norm:.9g} (allowed 1 ± {UNIT_TOLERANCE:g}); "
+                   "use {repair} to accept it", "normalize")
 
 
 def matrix_to_quat(matrix) -> np.ndarray:

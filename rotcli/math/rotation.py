@@ -31,7 +31,7 @@ import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.math import axis_angle as _aa
-from rotcli.math import matrix as _mx
+from rotcli.math import forms as _forms
 from rotcli.math import opk as _opk
 from rotcli.math import quaternion as _q
 from rotcli.math.units import AngleUnit, from_radians, to_radians, wrap_half_open
@@ -76,10 +76,36 @@ class Rotation:
         return cls._wrap(np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), False)
 
     @classmethod
-    def from_opk(cls, opk, units: AngleUnit | str = AngleUnit.DEG) -> "Rotation":
+    def from_form(cls, form, values, *, source: str | None = None, **options) -> "Rotation":
+        """From rows of any registered form (:mod:`rotcli.math.forms`): ``values`` is
+        (width,) or (N, width); ``options`` are :class:`~rotcli.math.forms.FormOptions`
+        fields (``units``, ``scalar_last``, ``normalize``, ``orthonormalize``).
+
+        Examples
+        --------
+        >>> Rotation.from_form("quat", [0.0, 0.0, 0.0, 1.0]).as_form("opk").round(12) + 0.0
+        array([  0.,   0., 180.])
+        """
+        form = _forms.get_form(form)
+        arr = _shaped(values, (form.width,), form.name)
+        matrices = _forms.to_matrices(form, arr, _forms.FormOptions(**options), source=source)
+        return cls._wrap(matrices, arr.ndim == 1, planar=form.planar)
+
+    def as_form(self, form, *, warn: bool = True, return_locked: bool = False, **options):
+        """Rows of any registered form: (width,) or (N, width); ``options`` as in
+        :meth:`from_form` (``units`` is the unit written).  Warns
+        (:class:`~rotcli.errors.GimbalLockWarning`) for rows written at a gimbal lock."""
+        values, locked = _forms.from_matrices(form, self._matrix, _forms.FormOptions(**options),
+                                              warn=warn)
+        if return_locked:
+            return self._out(values), self._out(locked)
+        return self._out(values)
+
+    @classmethod
+    def from_opk(cls, opk, units: AngleUnit | str = AngleUnit.DEG, *,
+                 source: str | None = None) -> "Rotation":
         """From (Ω, Φ, Κ), shape (3,) or (N, 3), in ``units``."""
-        opk = _shaped(opk, (3,), "opk")
-        return cls._wrap(_opk.opk_to_matrix(to_radians(opk, units)), opk.ndim == 1)
+        return cls.from_form("opk", opk, units=units, source=source)
 
     @classmethod
     def from_angle(cls, alpha, units: AngleUnit | str = AngleUnit.DEG) -> "Rotation":
@@ -87,9 +113,7 @@ class Rotation:
         alpha = np.asarray(alpha, dtype=np.float64)
         if alpha.ndim > 1:
             raise ValueError(f"angle: expected shape () or (N,), got shape {alpha.shape}")
-        zeros = np.zeros_like(alpha)
-        opk = np.stack([zeros, zeros, to_radians(alpha, units)], axis=-1)
-        return cls._wrap(_opk.opk_to_matrix(opk), alpha.ndim == 0, planar=True)
+        return cls.from_form("angle", alpha[..., None], units=units)
 
     @classmethod
     def from_quat(cls, quat, *, scalar_last: bool = False, normalize: bool = False,
@@ -98,11 +122,8 @@ class Rotation:
 
         The unit check of :func:`rotcli.math.quaternion.check_unit_quat` applies.
         """
-        quat = _shaped(quat, (4,), "quaternion")
-        if scalar_last:
-            quat = _q.from_scalar_last(quat)
-        quat = _q.check_unit_quat(quat, normalize=normalize, source=source)
-        return cls._wrap(_q.quat_to_matrix(quat), quat.ndim == 1)
+        return cls.from_form("quat", quat, scalar_last=scalar_last, normalize=normalize,
+                             source=source)
 
     @classmethod
     def from_axis_angle(cls, axis, angle, units: AngleUnit | str = AngleUnit.DEG, *,
@@ -110,16 +131,81 @@ class Rotation:
         """From axes (3,) or (N, 3) and angles () or (N,) in ``units``."""
         axis = _shaped(axis, (3,), "axis")
         angle = np.asarray(angle, dtype=np.float64)
-        matrix = _aa.axis_angle_to_matrix(axis, to_radians(angle, units), source=source)
-        return cls._wrap(matrix, axis.ndim == 1 and angle.ndim == 0)
+        single = axis.ndim == 1 and angle.ndim == 0
+        axis, angle = np.broadcast_arrays(np.atleast_2d(axis), np.reshape(angle, (-1, 1)))
+        rot = cls.from_form("axis-angle", np.column_stack([axis, angle[:, :1]]), units=units,
+                            source=source)
+        return cls._wrap(rot._matrix, single)
 
     @classmethod
     def from_matrix(cls, matrix, *, orthonormalize: bool = False,
                     source: str | None = None) -> "Rotation":
         """From matrices (3, 3) or (N, 3, 3), checked (or repaired) as rotations."""
         matrix = _shaped(matrix, (3, 3), "matrix")
-        checked = _mx.check_rotation_matrix(matrix, orthonormalize=orthonormalize, source=source)
-        return cls._wrap(np.array(checked, dtype=np.float64), matrix.ndim == 2)
+        rot = cls.from_form("matrix", matrix.reshape(-1, 9), orthonormalize=orthonormalize,
+                            source=source)
+        return cls._wrap(rot._matrix, matrix.ndim == 2)
+
+    @classmethod
+    def from_euler(cls, seq: str, angles, units: AngleUnit | str = AngleUnit.DEG, *,
+                   degrees: bool | None = None) -> "Rotation":
+        """From Euler angles (3,) or (N, 3) of the axis sequence ``seq`` (scipy's
+        spelling: ``"XYZ"`` intrinsic, ``"xyz"`` extrinsic, or a preset of
+        :mod:`rotcli.math.euler`).  Angles in ``units`` (degrees by default, as
+        everywhere in rotcli); ``degrees=False`` means radians, as in scipy.
+
+        Examples
+        --------
+        >>> Rotation.from_euler("ZYX", [90.0, 0.0, 0.0]).as_matrix()[0].tolist()
+        [0.0, -1.0, 0.0]
+        """
+        return cls.from_form(f"euler:{seq}", angles, units=_units(units, degrees))
+
+    def as_euler(self, seq: str, units: AngleUnit | str = AngleUnit.DEG, *,
+                 degrees: bool | None = None, warn: bool = True) -> np.ndarray:
+        """Euler angles of ``seq``: first and third in (−180°, 180°], middle in
+        [−90°, 90°] (Tait–Bryan) or [0°, 180°] (proper); at a gimbal lock the
+        third is 0 (as scipy) and a GimbalLockWarning is issued."""
+        return self.as_form(f"euler:{seq}", units=_units(units, degrees), warn=warn)
+
+    @classmethod
+    def from_rotvec(cls, rotvec, units: AngleUnit | str = AngleUnit.RAD, *,
+                    degrees: bool | None = None) -> "Rotation":
+        """From rotation vectors (axis × angle), (3,) or (N, 3), in radians by default.
+
+        Examples
+        --------
+        >>> Rotation.from_rotvec([0.0, 0.0, np.pi / 2]).as_opk().round(12).tolist()
+        [0.0, 0.0, 90.0]
+        """
+        return cls.from_form("rotvec", rotvec, units=_units(units, degrees))
+
+    def as_rotvec(self, units: AngleUnit | str = AngleUnit.RAD, *,
+                  degrees: bool | None = None) -> np.ndarray:
+        """Rotation vectors, the shortest (length ≤ π), accurate for tiny rotations."""
+        return self.as_form("rotvec", units=_units(units, degrees))
+
+    @classmethod
+    def concatenate(cls, rotations) -> "Rotation":
+        """One stack of all the rotations of ``rotations`` (single ones or stacks), in order.
+
+        Examples
+        --------
+        >>> r = Rotation.concatenate([Rotation.identity(), Rotation.from_opk([[0, 0, 90]] * 2)])
+        >>> len(r), r[2].single
+        (3, True)
+        """
+        rotations = list(rotations)
+        if not rotations:
+            raise ValueError("concatenate needs at least one rotation")
+        return cls(np.concatenate([r._matrix for r in rotations]), single=False,
+                   planar=all(r._planar for r in rotations))
+
+    def __getitem__(self, index) -> "Rotation":
+        if self._single:
+            raise TypeError("a single rotation is not subscriptable")
+        m = self._matrix[index]
+        return Rotation(np.reshape(m, (-1, 3, 3)), single=m.ndim == 2, planar=self._planar)
 
     # ------------------------------------------------------------- readers
     def __len__(self) -> int:
@@ -324,6 +410,13 @@ class Similarity:
             out *= self.scale
         out += t
         return out
+
+
+def _units(units, degrees: bool | None) -> AngleUnit | str:
+    """scipy's ``degrees=`` flag, when given, decides the unit."""
+    if degrees is None:
+        return units
+    return AngleUnit.DEG if degrees else AngleUnit.RAD
 
 
 def _shaped(values, tail: tuple[int, ...], name: str) -> np.ndarray:

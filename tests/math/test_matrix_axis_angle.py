@@ -51,7 +51,7 @@ def test_orthonormal_tolerance_boundary(scale, ok):
         np.testing.assert_array_equal(check_rotation_matrix(m), m)
         Rotation.from_matrix(m)
     else:
-        with pytest.raises(DataError, match="--orthonormalize"):
+        with pytest.raises(DataError, match="orthonormalize=True"):
             check_rotation_matrix(m, source="--matrix")
         with pytest.raises(DataError, match=r"^--matrix: matrix is not orthonormal"):
             Rotation.from_matrix(m, source="--matrix")
@@ -60,7 +60,7 @@ def test_orthonormal_tolerance_boundary(scale, ok):
 def test_reflection_is_rejected_and_suggests_orthonormalize():
     reflection = ROTS[1] @ np.diag([1.0, 1.0, -1.0])
     assert gram_error(reflection) <= 1e-15
-    with pytest.raises(DataError, match="--orthonormalize") as err:
+    with pytest.raises(DataError, match="orthonormalize=True") as err:
         check_rotation_matrix(reflection)
     assert "det" in str(err.value)
     with pytest.raises(DataError):

@@ -175,7 +175,7 @@ def test_disagreeing_forms_are_errors(tmp_path, capsys, extra, key):
     ({"matrix": M.tolist()}, "'rotcli' must be 1"),
     (_base(rotcli=2), "'rotcli' must be 1"),
     (_base(rotcli=True), "'rotcli' must be 1"),
-    ({"rotcli": 1, "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}, "--orthonormalize"),
+    ({"rotcli": 1, "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}, "orthonormalize"),
     ({"rotcli": 1, "matrix": [[1, 0, 0], [0, 1, 0]]}, "'matrix': expected shape"),
     ({"rotcli": 1, "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, "x"]]}, "must hold numbers"),
     (_base(scale=0.0), "'scale' must be positive"),

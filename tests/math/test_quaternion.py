@@ -293,7 +293,7 @@ def test_nearly_unit_accepted_and_renormalised(delta):
 @pytest.mark.parametrize("delta", [1e-5, -1e-5, 1.2e-6, 0.5])
 def test_off_unit_is_an_error_suggesting_normalize(delta):
     q = RANDOM_UNIT[1] * (1 + delta)
-    with pytest.raises(DataError, match="--normalize"):
+    with pytest.raises(DataError, match="normalize=True"):
         check_unit_quat(q, source="--quat")
     with pytest.raises(DataError) as err:
         Rotation.from_quat(q, source="--quat")
