@@ -7,8 +7,9 @@ library objects (a :class:`~rotcli.math.rotation.Similarity`, a
 Glossary
 --------
 orientation
-    Exactly one of ``--opk``, ``--quat``, ``--axis-angle``, ``--matrix``,
-    ``--angle``, ``--params``; resolved by :func:`orientation_from_options`.
+    Exactly one of the orientation options (one per rotation form of
+    :mod:`rotcli.math.forms`, and ``--params``); defined and resolved in
+    :mod:`rotcli.cli.orientation`, re-exported here.
 point-file options
     ``FILE``, ``-o``, ``-d``, ``--header/--no-header``, ``-c``,
     ``--decimal-comma``, ``--precision``, ``--skip-invalid``.
@@ -16,13 +17,17 @@ point-file options
 
 from __future__ import annotations
 
-import math
-
 import click
-import numpy as np
 
+from rotcli.cli.orientation import (
+    ORIENTATION_OPTIONS,
+    given_orientations,
+    orientation_from_options,
+    orientation_options,
+    repair_options,
+    units_options,
+)
 from rotcli.errors import DataError
-from rotcli.math.units import AngleUnit
 
 __all__ = [
     "ORIENTATION_OPTIONS",
@@ -40,13 +45,13 @@ __all__ = [
     "precision_option",
     "point_file_options_from",
     "orientation_from_options",
+    "given_orientations",
     "parse_columns",
+    "POINT_FORMAT_OPTIONS",
 ]
 
-#: Option names that choose the rotation (exactly one may be given).
-ORIENTATION_OPTIONS = ("opk", "quat", "axis_angle", "matrix", "angle", "params")
-
-_UNITS = click.Choice([u.value for u in AngleUnit], case_sensitive=False)
+#: The point-file reading options (click destinations) of :func:`point_format_options`.
+POINT_FORMAT_OPTIONS = ("delimiter", "header", "columns", "decimal_comma", "skip_invalid")
 
 
 def _compose(*decorators):
@@ -79,51 +84,6 @@ def operation_options(func):
                           "operation used. Without it that is an error naming the grid."),
         click.option("--show-operation", is_flag=True,
                      help="Print the operation PROJ uses (name and accuracy) on stderr."),
-    )(func)
-
-
-def units_options(func):
-    """``--units`` (angles read and written) and ``--out-units`` (written, if different)."""
-    return _compose(
-        click.option("--units", "units", type=_UNITS, default="deg", show_default=True,
-                     help="Angle unit of the angles read (and written): deg, rad, gon "
-                          "(400 per turn), arcsec or mgon."),
-        click.option("--out-units", "out_units", type=_UNITS, default=None,
-                     help="Angle unit of the angles written (default: --units)."),
-    )(func)
-
-
-def repair_options(func):
-    """``--scalar-last``, ``--normalize``, ``--orthonormalize``."""
-    return _compose(
-        click.option("--scalar-last", is_flag=True,
-                     help="Quaternions are read and written as (x, y, z, w) instead of "
-                          "(q0, q1, q2, q3) with q0 the scalar."),
-        click.option("--normalize", is_flag=True,
-                     help="Accept a quaternion of any non-zero length and normalise it."),
-        click.option("--orthonormalize", is_flag=True,
-                     help="Replace a matrix that is not orthonormal by the nearest rotation (SVD)."),
-    )(func)
-
-
-def orientation_options(func):
-    """The orientation options of SPEC §2 (exactly one is required where used)."""
-    return _compose(
-        click.option("--opk", nargs=3, type=float, default=None, metavar="Ω Φ Κ",
-                     help="Omega phi kappa: R = R_Ω·R_Φ·R_Κ (angles in --units)."),
-        click.option("--quat", nargs=4, type=float, default=None, metavar="Q0 Q1 Q2 Q3",
-                     help="Unit quaternion, q0 the scalar (X Y Z W with --scalar-last); R = M(q)."),
-        click.option("--axis-angle", "axis_angle", nargs=4, type=float, default=None,
-                     metavar="AX AY AZ θ",
-                     help="Rotation by θ (in --units) about the axis (AX, AY, AZ), right-handed."),
-        click.option("--matrix", nargs=9, type=float, default=None, metavar="R11 … R33",
-                     help="Rotation matrix, row-major: R11 R12 R13 R21 R22 R23 R31 R32 R33."),
-        click.option("--angle", type=float, default=None, metavar="α",
-                     help="Plane rotation R(α) for 2-D points (α in --units)."),
-        click.option("--params", type=click.Path(dir_okay=False), default=None, metavar="FILE",
-                     help="JSON parameter file (from 'rotcli matrix --format json' or 'rotcli fit')."),
-        repair_options,
-        units_options,
     )(func)
 
 
@@ -233,79 +193,6 @@ def point_file_options_from(kwargs: dict):
         precision=kwargs.pop("precision", None),
         skip_invalid=kwargs.pop("skip_invalid"),
     )
-
-
-def given_orientations(kwargs: dict) -> list[str]:
-    """The orientation options present in ``kwargs``."""
-    return [name for name in ORIENTATION_OPTIONS if kwargs.get(name) is not None]
-
-
-def orientation_from_options(kwargs: dict, *, extra=None):
-    """Resolve exactly one orientation option into a Similarity (rotation,
-    translation, scale; ``similarity.rotation.planar`` for ``--angle``).
-
-    Pops the orientation, repair and transform options from ``kwargs``.
-    ``extra`` is ``(option, rotation)`` for a command's own orientation option
-    (``matrix --enu``), counted like the shared ones.  Bad usage (none or
-    several) raises click.UsageError (exit 2); bad values (a non-unit
-    quaternion, a non-rotation matrix, a scale ≤ 0) raise DataError (exit 1).
-    """
-    from rotcli.math.rotation import Rotation, Similarity
-
-    given = [_flag(name) for name in given_orientations(kwargs)]
-    if extra is not None and extra[1] is not None:
-        given.append(extra[0])
-    values = {_flag(name): kwargs.pop(name, None) for name in ORIENTATION_OPTIONS}
-    units = AngleUnit(kwargs.get("units") or "deg")
-    scalar_last = kwargs.pop("scalar_last", False)
-    normalize = kwargs.pop("normalize", False)
-    orthonormalize = kwargs.pop("orthonormalize", False)
-    translation = kwargs.pop("translation", None)
-    scale = kwargs.pop("scale", None)
-    if len(given) > 1:
-        raise click.UsageError("give only one of " + ", ".join(given))
-    if not given:
-        raise click.UsageError("give one orientation: " + ", ".join(
-            _flag(n) for n in ORIENTATION_OPTIONS))
-    option = given[0]
-    value = values.get(option)
-    if option != "--params" and value is not None and not all(
-            math.isfinite(v) for v in np.atleast_1d(value)):
-        # click's float type accepts "nan" and "inf"; no rotation is made of them.
-        raise DataError("expected finite numbers, got "
-                        + " ".join(repr(float(v)) for v in np.atleast_1d(value)), source=option)
-    if option == "--params":
-        from rotcli.io.params import read_params
-
-        for flag, given_value, what in (("--translation", translation, "translation"),
-                                        ("--scale", scale, "scale")):
-            if given_value is not None:
-                raise click.UsageError(f"{flag} cannot be combined with --params "
-                                       f"(the parameter file carries the {what})")
-        return read_params(value).similarity
-    if option == "--opk":
-        rotation = Rotation.from_opk(value, units)
-    elif option == "--quat":
-        rotation = Rotation.from_quat(value, scalar_last=scalar_last, normalize=normalize,
-                                      source=option)
-    elif option == "--axis-angle":
-        rotation = Rotation.from_axis_angle(value[:3], value[3], units, source=option)
-    elif option == "--matrix":
-        rotation = Rotation.from_matrix(np.reshape(value, (3, 3)), orthonormalize=orthonormalize,
-                                        source=option)
-    elif option == "--angle":
-        rotation = Rotation.from_angle(value, units)
-    else:
-        rotation = extra[1]
-    try:
-        return Similarity(rotation, np.zeros(3) if translation is None else translation,
-                          1.0 if scale is None else scale)
-    except DataError as err:   # the scale is the only value Similarity checks
-        raise err.located(source="--scale") from None
-
-
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
 
 
 def fan_out_options(func):

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from rotcli.errors import DataError
+from rotcli.math.forms import FORMS, FormOptions, from_matrices, to_matrices
 from rotcli.math.rotation import Rotation, Similarity
 from rotcli.math.units import AngleUnit
 
@@ -37,7 +38,9 @@ FORMAT_VERSION = 1
 #: Largest element difference between ``matrix`` and the matrix of ``opk`` etc.
 AGREEMENT_TOLERANCE = 1e-6
 
-_KNOWN = {"rotcli", "matrix", "translation", "scale", "opk", "units", "quaternion", "axis_angle"}
+#: The forms written for people, by their key (from the form registry: ``params_key``).
+_FORM_KEYS = {f.params_key: f for f in FORMS.values() if f.params_key}
+_KNOWN = {"rotcli", "matrix", "translation", "scale", "units", *_FORM_KEYS}
 _IGNORED = {"rmse", "max_residual", "points"}
 
 
@@ -108,19 +111,13 @@ def _numbers(value, shape, key, source) -> np.ndarray:
 
 def _agree(rotation: Rotation, data: dict, units: AngleUnit, source: str) -> None:
     matrix = rotation.as_matrix()
-    others = {}
-    if "opk" in data:
-        others["opk"] = lambda v: Rotation.from_opk(_numbers(v, (3,), "opk", source), units)
-    if "quaternion" in data:
-        others["quaternion"] = lambda v: Rotation.from_quat(
-            _numbers(v, (4,), "quaternion", source), source=f"{source}: 'quaternion'")
-    if "axis_angle" in data:
-        def _aa(v):
-            arr = _numbers(v, (4,), "axis_angle", source)
-            return Rotation.from_axis_angle(arr[:3], arr[3], units, source=f"{source}: 'axis_angle'")
-        others["axis_angle"] = _aa
-    for key, build in others.items():
-        diff = float(np.max(np.abs(build(data[key]).as_matrix() - matrix)))
+    options = FormOptions(units=units)
+    for key, form in _FORM_KEYS.items():
+        if key not in data:
+            continue
+        values = _numbers(data[key], (form.width,), key, source)
+        other = to_matrices(form, values[None, :], options, source=f"{source}: '{key}'")[0]
+        diff = float(np.max(np.abs(other - matrix)))
         if diff > AGREEMENT_TOLERANCE:
             raise DataError(f"'{key}' disagrees with 'matrix' (largest element difference "
                             f"{diff:.3g}); 'matrix' is authoritative: fix or remove '{key}'",
@@ -149,17 +146,17 @@ def params_to_json(params: Params, units: AngleUnit | str = AngleUnit.DEG, *,
     units = AngleUnit(units)
     sim = params.similarity
     rot = sim.rotation
-    axis, angle = rot.as_axis_angle(units)
     data = {
         "rotcli": FORMAT_VERSION,
         "matrix": rot.as_matrix().tolist(),
         "translation": sim.translation.tolist(),
         "scale": sim.scale,
-        "opk": rot.as_opk(units).tolist(),
-        "units": units.value,
-        "quaternion": rot.as_quat().tolist(),
-        "axis_angle": [*axis.tolist(), float(angle)],
     }
+    matrices = np.reshape(rot.as_matrix(), (-1, 3, 3))
+    for key, form in _FORM_KEYS.items():
+        data[key] = from_matrices(form, matrices, FormOptions(units=units))[0][0].tolist()
+        if key == "opk":
+            data["units"] = units.value
     data.update(params.extras)
     if extras:
         data.update(extras)

@@ -1,11 +1,15 @@
-"""``rotcli convert``: one orientation given as options, or a file of them (one per row)."""
+"""``rotcli convert``: one orientation given as options, or a file of them (one per row).
+
+Every form comes from the registry (:mod:`rotcli.math.forms`); a single value
+and a file row go through the same validator and converters.
+"""
 
 from __future__ import annotations
 
 import click
-import numpy as np
 
 from rotcli.cli.options import (
+    POINT_FORMAT_OPTIONS,
     common_options,
     format_option,
     given_orientations,
@@ -13,13 +17,29 @@ from rotcli.cli.options import (
     orientation_options,
     point_file_options,
 )
+from rotcli.cli.orientation import (
+    FormType,
+    check_stray_value,
+    form_options_from,
+    modifiers_used,
+    orientation_form,
+    refuse_unused,
+)
 from rotcli.cli.output import format_row
-from rotcli.math.units import AngleUnit
+from rotcli.cli.rows import target_forms, target_names
+from rotcli.math import forms
 
-__all__ = ["convert", "FORMS"]
+__all__ = ["convert", "ATTITUDES"]
 
-#: Output forms of --to (and input forms of --from for files).
-FORMS = ("opk", "quat", "axis-angle", "matrix")
+#: Camera attitudes (yaw/pitch/roll, DJI gimbal) that convert reads and writes besides
+#: the rotation forms; to or from a rotation form they need a CRS and positions.
+ATTITUDES = ("ypr", "gimbal")
+_SPECIFIC = ("keep", "crs", "position_columns", "position_crs")
+_PURPOSES = {
+    **{name: "files (convert FILE --from ...)" for name in (*POINT_FORMAT_OPTIONS, "keep")},
+    **{name: "--from/--to ypr or gimbal" for name in ("crs", "position_columns", "position_crs")},
+    "precision": "numbers written as text (not --format json)",
+}
 
 EXAMPLES = """
 Examples:
@@ -34,11 +54,11 @@ Examples:
 
 @click.command(epilog=EXAMPLES)
 @orientation_options
-@click.option("--from", "from_", type=click.Choice(FORMS + ("ypr", "gimbal")), default=None,
+@click.option("--from", "from_", type=FormType(ATTITUDES), default=None,
               help="Batch mode: the form of the orientation columns of FILE.")
-@click.option("--to", "to", type=click.Choice(FORMS + ("all", "ypr", "gimbal")), default=None,
-              help="Form to write: opk, quat, axis-angle, matrix or all "
-                   "(single value: default all).")
+@click.option("--to", "to", type=FormType(("all", *ATTITUDES)), default=None,
+              help="Form to write: " + ", ".join(forms.form_names()) + ", all (the first four) "
+                   "or ypr/gimbal (single value: default all).")
 @format_option("text", "csv", "json")
 @click.option("--keep", is_flag=True, help="Batch: keep the input columns; new ones follow them.")
 @click.option("--crs", default=None, help="ypr/gimbal: the projected world CRS of ΩΦΚ.")
@@ -57,8 +77,8 @@ def convert(from_, to, fmt, keep, crs, position_columns, position_crs, **kwargs)
     are replaced, at the same place, by the new ones (--keep keeps them).
     Quaternions are written with q0 ≥ 0; axis–angle with θ in [0°, 180°].
     """
-    batch = from_ is not None
-    if not batch:
+    if from_ is None:
+        check_stray_value(kwargs)
         if kwargs["file"] != "-":
             raise click.UsageError("a FILE needs --from (the form of its orientation columns)")
         _single(to or "all", fmt, kwargs)
@@ -67,56 +87,63 @@ def convert(from_, to, fmt, keep, crs, position_columns, position_crs, **kwargs)
         raise click.UsageError("give either an orientation option or --from with a FILE, not both")
     if to is None:
         raise click.UsageError("--from needs --to")
-    from rotcli.cli.commands._convert_batch import convert_file
+    if fmt is not None:
+        raise click.UsageError("--format applies to single values; a file keeps its own layout")
+    attitude = from_ in ATTITUDES or to in ATTITUDES
+    read = None if from_ in ATTITUDES else from_
+    written = [] if to in ATTITUDES else list(target_forms(to))
+    used = modifiers_used(read, written)
+    if attitude:
+        used |= {"units", "out_units"}
+    refuse_unused(used | ({"crs", "position_columns", "position_crs"} if attitude else set()),
+                  (*forms.MODIFIERS, "crs", "position_columns", "position_crs"),
+                  f"'convert --from {from_} --to {to}' does not use it", _PURPOSES)
+    if attitude:
+        from rotcli.cli.attitude import convert_attitude_file
 
-    convert_file(from_, to, keep=keep, crs=crs, position_columns=position_columns,
-                 position_crs=position_crs, fmt=fmt, kwargs=kwargs)
+        convert_attitude_file(from_, to, keep=keep, crs=crs, position_columns=position_columns,
+                              position_crs=position_crs, kwargs=kwargs)
+        return
+    from rotcli.cli.rows import convert_file
 
-
-def forms_of(rotation, to: str, units: AngleUnit, scalar_last: bool) -> dict[str, np.ndarray]:
-    """The requested forms of one rotation as flat arrays, keyed by form name."""
-    forms = FORMS if to == "all" else (to,)
-    out: dict[str, np.ndarray] = {}
-    for form in forms:
-        if form == "opk":
-            out[form] = np.asarray(rotation.as_opk(units))
-        elif form == "quat":
-            out[form] = np.asarray(rotation.as_quat(scalar_last=scalar_last))
-        elif form == "axis-angle":
-            axis, angle = rotation.as_axis_angle(units)
-            out[form] = np.append(axis, angle)
-        else:
-            out[form] = np.asarray(rotation.as_matrix()).reshape(-1)
-    return out
+    convert_file(from_, to, keep=keep, kwargs=kwargs)
 
 
 def _single(to: str, fmt: str | None, kwargs: dict) -> None:
-    if to in ("ypr", "gimbal"):
+    if to in ATTITUDES:
         raise click.UsageError(f"--to {to} works on files of camera positions: "
                                "give FILE, --from opk and --crs")
-    scalar_last = kwargs.get("scalar_last", False)
-    out_units = AngleUnit(kwargs.pop("out_units") or kwargs["units"])
+    flag, form, _ = orientation_form(kwargs)
+    written = ("opk", "axis-angle") if fmt == "json" else target_forms(to)
+    candidates = (*forms.MODIFIERS, *POINT_FORMAT_OPTIONS, *_SPECIFIC, "precision")
+    used = modifiers_used(form, written) | ({"units"} if fmt == "json" else set())
+    if fmt != "json":
+        used.add("precision")
+    refuse_unused(used, candidates, f"'convert {flag or ''}' on one value does not use it",
+                  _PURPOSES)
+    options = form_options_from(kwargs)
     precision = kwargs.get("precision")
+    output = kwargs.get("output")
     similarity = orientation_from_options(kwargs)
-    forms = forms_of(similarity.rotation, to, out_units, scalar_last)
     if fmt == "json":
         from rotcli.io.params import Params, params_to_json
 
-        _emit(params_to_json(Params(similarity), out_units), kwargs.get("output"))
+        units = options.out_units or options.units or "deg"
+        _emit(params_to_json(Params(similarity), units), output)
         return
+    matrices = similarity.rotation.as_matrix().reshape(1, 3, 3)
+    values = {t: forms.from_matrices(t, matrices, options)[0][0] for t in target_forms(to)}
     lines: list[str] = []
     if fmt == "csv":
-        names = column_names(to, scalar_last)
-        lines.append(",".join(names))
-        lines.append(",".join(format_row(v, precision, ",") for v in forms.values()))
+        lines.append(",".join(target_names(to, options.scalar_last)))
+        lines.append(",".join(format_row(v, precision, ",") for v in values.values()))
     else:
-        for form, values in forms.items():
-            label = f"{form} " if to == "all" else ""
-            if form == "matrix" and to != "all":
-                lines.extend(format_row(row, precision) for row in values.reshape(3, 3))
+        for name, row in values.items():
+            if name == "matrix" and to != "all":
+                lines.extend(format_row(r, precision) for r in row.reshape(3, 3))
             else:
-                lines.append(label + format_row(values, precision))
-    _emit("".join(line + "\n" for line in lines), kwargs.get("output"))
+                lines.append((f"{name} " if to == "all" else "") + format_row(row, precision))
+    _emit("".join(line + "\n" for line in lines), output)
 
 
 def _emit(text: str, output: str | None) -> None:
@@ -128,18 +155,3 @@ def _emit(text: str, output: str | None) -> None:
 
     with atomic_output(output) as fh:
         fh.write(text.encode("utf-8"))
-
-
-def column_names(to: str, scalar_last: bool) -> list[str]:
-    """Header names of SPEC §2 for the columns of a form (or of all forms)."""
-    names = {
-        "opk": ["omega", "phi", "kappa"],
-        "quat": ["qx", "qy", "qz", "qw"] if scalar_last else ["q0", "q1", "q2", "q3"],
-        "axis-angle": ["ax", "ay", "az", "angle"],
-        "matrix": [f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)],
-        "ypr": ["yaw", "pitch", "roll"],
-        "gimbal": ["yaw", "pitch", "roll"],
-    }
-    if to == "all":
-        return [n for form in FORMS for n in names[form]]
-    return names[to]

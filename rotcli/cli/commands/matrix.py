@@ -12,7 +12,9 @@ from rotcli.cli.options import (
     orientation_options,
     precision_option,
 )
+from rotcli.cli.orientation import modifiers_used, orientation_form, refuse_unused
 from rotcli.cli.output import echo_rows, format_number, print_table, stdout_is_terminal
+from rotcli.math.forms import MODIFIERS
 
 __all__ = ["matrix"]
 
@@ -48,7 +50,17 @@ def matrix(fmt, precision, enu, **kwargs):
     of three numbers (two of two for --angle).  --format json writes the
     parameter file with every form of the rotation.
     """
-    out_units = kwargs.pop("out_units") or kwargs["units"]
+    flag, form, _ = orientation_form(kwargs)
+    json = fmt == "json"
+    # the JSON parameter file writes angles (ΩΦΚ, axis–angle) and carries T and s
+    used = modifiers_used(form) | ({"units", "out_units", "translation", "scale"} if json
+                                   else {"precision"})
+    refuse_unused(used, (*MODIFIERS, "translation", "scale", "precision"),
+                  f"'matrix {flag or ''}{' --format json' if json else ''}' does not use it",
+                  {"translation": "the parameter file (--format json)",
+                   "scale": "the parameter file (--format json)",
+                   "precision": "numbers printed as text (not --format json)"})
+    out_units = kwargs.pop("out_units") or kwargs["units"] or "deg"
     enu_rotation = None
     if enu is not None:
         from rotcli.geodesy import enu_matrix

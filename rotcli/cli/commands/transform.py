@@ -15,7 +15,9 @@ from rotcli.cli.options import (
     orientation_options,
     transform_options,
 )
+from rotcli.cli.orientation import modifiers_used, orientation_form, refuse_unused
 from rotcli.errors import DataError
+from rotcli.math.forms import MODIFIERS
 
 __all__ = ["transform", "TransformRecipe"]
 
@@ -77,6 +79,9 @@ def transform(inverse, **kwargs):
     --angle or a rotation about z, with TZ = 0.  LAS/LAZ files keep every
     other dimension and record; several files go to --out-dir.
     """
+    flag, form, _ = orientation_form(kwargs)
+    refuse_unused(modifiers_used(form), MODIFIERS,
+                  f"'transform {flag or ''}' writes points, not angles or quaternions")
     kwargs.pop("out_units", None)
     similarity = orientation_from_options(kwargs)
     kwargs.pop("units", None)
