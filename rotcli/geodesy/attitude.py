@@ -57,19 +57,18 @@ Limits
 Ranges and gimbal lock
 ----------------------
 - Output ΩΦΚ: Ω, Κ in (−π, π], Φ in [−π/2, π/2] (:mod:`rotcli.math.opk`).
-- Output yaw, pitch, roll: yaw in (−π, π], pitch in [−π/2, π/2],
-  roll in (−π, π]: ``pitch = atan2(−c31, hypot(c11, c21))``,
-  ``yaw = atan2(c21, c11)``, ``roll = atan2(c32, c33)`` of ``C_nb``.  A camera
-  looking above the horizon (pitch > 90°) therefore comes out as
-  (yaw + 180°, 180° − pitch, roll + 180°), the same rotation.
-- YPR gimbal lock at |pitch| = 90° (camera looking at the horizon; detected
-  when ``cos(pitch) ≤ GIMBAL_LOCK_COS``, the threshold of ΩΦΚ): yaw and roll are
-  not unique; rotcli sets roll = 0 and ``yaw = atan2(−c12, c22)``, which then
-  holds yaw − roll (pitch = +90°) or yaw + roll (pitch = −90°).
-- DJI gimbal angles: ``gimbal pitch = ypr pitch − 90°`` (−90° is nadir, 0°
-  the horizon), yaw and roll the same.  Output gimbal angles: yaw, roll in
-  (−π, π], pitch in [−π, 0] (the ypr range shifted), so that every camera
-  looking at the ground keeps its yaw.
+- ypr and DJI gimbal angles, and everything about them that needs no CRS
+  (C_nb, the gimbal's camera axes, ranges, locks) are
+  :mod:`rotcli.math.euler`'s (both are ``ZYX`` Euler angles; this module adds
+  only the frames of the map grid and the meridian convergence).
+- Output yaw, pitch, roll: yaw, roll in (−π, π], pitch in [−π/2, π/2]; a
+  camera looking above the horizon (pitch > 90°) comes out as
+  (yaw + 180°, 180° − pitch, roll + 180°), the same rotation.  Lock at
+  |pitch| = 90° (camera at the horizon): roll = 0, yaw holds the rest.
+- DJI gimbal: ``C_nb = R_Z(ψ)·R_Y(θ)·R_X(φ)·R_Y(90°)`` (roll about the optical
+  axis); with roll = 0, ``gimbal pitch = ypr pitch − 90°``.  Output gimbal
+  angles: yaw, roll in (−π, π], pitch in [−π/2, π/2]; lock at pitch ±90°
+  (nadir): roll = 0 and yaw holds ψ + φ.
 
 Glossary
 --------
@@ -100,8 +99,9 @@ from pyproj.exceptions import CRSError, ProjError
 
 from rotcli.errors import DataError, RotcliWarning
 from rotcli.geodesy.crs import _one_line, parse_crs, reproject
-from rotcli.math.opk import GIMBAL_LOCK_COS, matrix_to_opk, opk_to_matrix
-from rotcli.math.units import wrap_half_open
+from rotcli.math.euler import (canonical_ypr, gimbal_to_ypr, matrix_to_ypr, ypr_matrix,
+                               ypr_to_gimbal)
+from rotcli.math.opk import matrix_to_opk, opk_to_matrix, sin_cos
 
 __all__ = [
     "C_BB",
@@ -145,7 +145,7 @@ def _angles(arr, name: str) -> np.ndarray:
 
 
 def _rz(angle) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
+    s, c = sin_cos(angle)
     out = np.zeros(np.shape(angle) + (3, 3))
     out[..., 0, 0] = c
     out[..., 0, 1] = -s
@@ -153,62 +153,6 @@ def _rz(angle) -> np.ndarray:
     out[..., 1, 1] = c
     out[..., 2, 2] = 1.0
     return out
-
-
-def ypr_matrix(ypr) -> np.ndarray:
-    """``C_nb = R_z(yaw)·R_y(pitch)·R_x(roll)``, shape (N, 3) → (N, 3, 3).
-
-    Maps body (forward, right, down) coordinates to navigation (north, east,
-    down) coordinates.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> np.round(ypr_matrix([np.pi / 2, 0.0, 0.0])[0] @ [1.0, 0.0, 0.0], 12) + 0.0
-    array([0., 1., 0.])
-    """
-    a = _angles(ypr, "ypr")
-    sy, sp, sr = np.sin(a[:, 0]), np.sin(a[:, 1]), np.sin(a[:, 2])
-    cy, cp, cr = np.cos(a[:, 0]), np.cos(a[:, 1]), np.cos(a[:, 2])
-    out = np.empty(a.shape[:1] + (3, 3))
-    out[:, 0, 0] = cy * cp
-    out[:, 0, 1] = cy * sp * sr - sy * cr
-    out[:, 0, 2] = cy * sp * cr + sy * sr
-    out[:, 1, 0] = sy * cp
-    out[:, 1, 1] = sy * sp * sr + cy * cr
-    out[:, 1, 2] = sy * sp * cr - cy * sr
-    out[:, 2, 0] = -sp
-    out[:, 2, 1] = cp * sr
-    out[:, 2, 2] = cp * cr
-    return out
-
-
-def matrix_to_ypr(c_nb) -> tuple[np.ndarray, np.ndarray]:
-    """(yaw, pitch, roll) of ``C_nb`` matrices (N, 3, 3); returns ``(ypr, locked)``.
-
-    Ranges and the gimbal-lock rule are in the module docstring.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> ypr = np.radians([[30.0, 10.0, -5.0]])
-    >>> out, locked = matrix_to_ypr(ypr_matrix(ypr))
-    >>> bool(np.allclose(out, ypr)), locked
-    (True, array([False]))
-    """
-    m = np.asarray(c_nb, dtype=np.float64)
-    if m.ndim == 2:
-        m = m[np.newaxis]
-    c11, c12, c21, c22 = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
-    c31, c32, c33 = m[:, 2, 0], m[:, 2, 1], m[:, 2, 2]
-    cos_p = np.hypot(c11, c21)
-    locked = cos_p <= GIMBAL_LOCK_COS
-    pitch = np.arctan2(-c31, cos_p)
-    # + 0.0 turns −0.0 into +0.0 so that atan2 never returns −π for a zero sine.
-    yaw = np.where(locked, np.arctan2(-c12 + 0.0, c22), np.arctan2(c21 + 0.0, c11))
-    roll = np.where(locked, 0.0, np.arctan2(c32 + 0.0, c33))
-    out = np.stack([wrap_half_open(yaw), pitch, wrap_half_open(roll)], axis=-1)
-    return out, locked
 
 
 def world_from_navigation(convergence) -> np.ndarray:
@@ -224,54 +168,6 @@ def world_from_navigation(convergence) -> np.ndarray:
     """
     g = np.asarray(convergence, dtype=np.float64).reshape(-1)
     return _rz(g) @ SWAP_NED_ENU
-
-
-def canonical_ypr(ypr) -> np.ndarray:
-    """The same rotations with yaw, roll in (−π, π] and pitch in [−π/2, π/2].
-
-    Uses ``R_z(y)R_y(p)R_x(r) = R_z(y + π)R_y(π − p)R_x(r + π)``; no matrix, so
-    no rounding beyond the additions.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> np.round(np.degrees(canonical_ypr(np.radians([[10.0, 120.0, 0.0]]))), 9) + 0.0
-    array([[-170.,   60.,  180.]])
-    """
-    a = _angles(ypr, "ypr")
-    y, p, r = a[:, 0], wrap_half_open(a[:, 1]), a[:, 2]
-    flip = np.abs(p) > math.pi / 2
-    p = np.where(flip, np.where(p > 0, math.pi - p, -math.pi - p), p)
-    y = np.where(flip, y + math.pi, y)
-    r = np.where(flip, r + math.pi, r)
-    return np.stack([wrap_half_open(y), p, wrap_half_open(r)], axis=-1)
-
-
-def gimbal_to_ypr(gimbal) -> np.ndarray:
-    """DJI gimbal (yaw, pitch, roll) → Pix4D ypr: pitch + 90°, then :func:`canonical_ypr`.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> np.round(np.degrees(gimbal_to_ypr(np.radians([[45.0, -90.0, 0.0]]))), 9) + 0.0
-    array([[45.,  0.,  0.]])
-    """
-    g = _angles(gimbal, "gimbal")
-    return canonical_ypr(g + np.array([0.0, math.pi / 2, 0.0]))
-
-
-def ypr_to_gimbal(ypr) -> np.ndarray:
-    """Pix4D ypr → DJI gimbal (yaw, pitch, roll): :func:`canonical_ypr`, then pitch − 90°.
-
-    Gimbal pitch comes out in [−π, 0].
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> np.round(np.degrees(ypr_to_gimbal(np.radians([[45.0, 30.0, 0.0]]))), 9) + 0.0
-    array([[ 45., -60.,   0.]])
-    """
-    return canonical_ypr(ypr) - np.array([0.0, math.pi / 2, 0.0])
 
 
 def ypr_to_opk(ypr, convergence) -> tuple[np.ndarray, np.ndarray]:
@@ -497,13 +393,13 @@ def camera_opk_from_gimbal(gimbal, x, y, crs, *, position_crs=None) -> tuple[np.
     >>> np.round(np.degrees(opk), 9) + 0.0
     array([[  0.,   0., -30.]])
     """
-    return camera_opk_from_ypr(gimbal_to_ypr(gimbal), x, y, crs, position_crs=position_crs)
+    return camera_opk_from_ypr(gimbal_to_ypr(gimbal)[0], x, y, crs, position_crs=position_crs)
 
 
 def camera_gimbal_from_opk(opk, x, y, crs, *, position_crs=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """DJI gimbal angles from ΩΦΚ: :func:`camera_ypr_from_opk` then :func:`ypr_to_gimbal`.
 
-    ``locked`` is the ypr lock (gimbal pitch 0° or −180°, camera at the horizon).
+    ``locked`` is the gimbal lock (gimbal pitch ±90°: nadir or zenith, roll set to 0).
 
     Examples
     --------
@@ -513,5 +409,7 @@ def camera_gimbal_from_opk(opk, x, y, crs, *, position_crs=None) -> tuple[np.nda
     >>> np.round(np.degrees(g), 9) + 0.0
     array([[ 30., -90.,   0.]])
     """
-    ypr, locked, invalid = camera_ypr_from_opk(opk, x, y, crs, position_crs=position_crs)
-    return ypr_to_gimbal(ypr), locked, invalid
+    ypr, _, invalid = camera_ypr_from_opk(opk, x, y, crs, position_crs=position_crs)
+    gimbal, locked = ypr_to_gimbal(ypr)
+    gimbal[invalid] = np.nan
+    return gimbal, locked & ~invalid, invalid

@@ -73,7 +73,10 @@ def test_ypr_opk_ypr_and_gimbal_round_trip():
     code, g, err = run(["convert", "--from", "ypr", "--to", "gimbal"], CAMS)
     assert code == 0, err
     _, grows = table(g)
-    np.testing.assert_allclose([float(r[4]) for r in grows], [-90, -90, -86, -98], atol=1e-12)
+    # nadir cameras (ypr pitch 0) are gimbal pitch -90; the others are checked through ΩΦΚ below
+    np.testing.assert_allclose([[float(v) for v in r[3:6]] for r in grows[:2]],
+                               [[30, -90, 0], [30, -90, 0]], atol=1e-12)
+    assert "gimbal lock" in err
     code, via_gimbal, err = run(["convert", "--from", "gimbal", "--to", "opk", *POS], g)
     assert code == 0, err
     np.testing.assert_allclose([[float(v) for v in r[3:6]] for r in table(via_gimbal)[1]],

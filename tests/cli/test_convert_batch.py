@@ -531,11 +531,14 @@ def random_file(draw):
         kind, body, _ = lines[-1]
         lines[-1] = (kind, body, b"")
     raw = b"".join((d.join(body) if kind != "pass" else body) + term for kind, body, term in lines)
-    args = ["--from", form, "--to", to, "-d", "\\t" if delim == "\t" else delim,
-            "--units", units]
-    if out_units:
+    args = ["--from", form, "--to", to, "-d", "\\t" if delim == "\t" else delim]
+    # options that do nothing are refused (issue 9): give each only where it acts
+    angles_out = to in ("opk", "axis-angle", "all")
+    if form in ("opk", "axis-angle") or angles_out:
+        args += ["--units", units]
+    if out_units and angles_out:
         args += ["--out-units", out_units]
-    if scalar_last:
+    if scalar_last and "quat" in (form, to) or (scalar_last and to == "all"):
         args.append("--scalar-last")
     if keep:
         args.append("--keep")

@@ -194,48 +194,58 @@ def test_ypr_opk_round_trip_vectorised_random():
     _angle_close(back, ypr, 1e-9)
 
 
+# DJI's gimbal camera axes (x optical axis, y right, z down) -> photogrammetric B (x right,
+# y up, z back); the DJI gimbal is Z-Y-X Euler angles of that camera in north-east-down.
+C_GB_WRITTEN = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+def _dji_camera(g):
+    """Camera B -> NED of DJI gimbal angles (radians), from DJI's definition with scipy."""
+    return SciRot.from_euler("ZYX", np.atleast_2d(g)).as_matrix() @ C_GB_WRITTEN
+
+
 @settings(max_examples=100, deadline=None)
-@given(angle, st.one_of(st.floats(-math.pi + 1e-3, -1e-3), st.floats(1e-3, math.pi / 2)), angle)
+@given(angle, st.floats(-math.pi / 2, math.pi / 2), angle)
 def test_gimbal_ypr_gimbal_round_trip(yaw, gpitch, roll):
-    # Gimbal pitch from (almost) −180° up to +90°: below the horizon the angles come back
-    # as they were; above it (gimbal pitch > 0, out of the output range [−π, 0]) the same
-    # rotation comes back as (yaw + π, −pitch, roll + π).  Not at 0° / −180° (ypr lock).
     g = np.array([[yaw, gpitch, roll]])
-    ypr = gimbal_to_ypr(g)
-    want_c_nb = _scipy_ypr_matrix(g + [0.0, math.pi / 2, 0.0])   # ypr pitch = gimbal + 90°
-    np.testing.assert_allclose(_scipy_ypr_matrix(ypr), want_c_nb, rtol=0, atol=1e-12)
-    assert -math.pi / 2 <= ypr[0, 1] <= math.pi / 2
-    back = ypr_to_gimbal(ypr)
-    assert -math.pi <= back[0, 1] <= 0
-    np.testing.assert_allclose(_scipy_ypr_matrix(back + [0.0, math.pi / 2, 0.0]), want_c_nb,
-                               rtol=0, atol=1e-12)
-    if gpitch < 0:
-        _angle_close(ypr[0, 1], gpitch + math.pi / 2, 1e-12)
-        _angle_close(back, g, 1e-12)
-    else:
-        _angle_close(ypr[0, 1], math.pi / 2 - gpitch, 1e-12)
-        _angle_close(back, [[yaw + math.pi, -gpitch, roll + math.pi]], 1e-12)
+    ypr, ypr_locked = gimbal_to_ypr(g)
+    # at the ypr lock (camera at the horizon) the lock threshold (cos 1e-9) is the accuracy
+    np.testing.assert_allclose(_scipy_ypr_matrix(ypr) @ C_BB_WRITTEN, _dji_camera(g),
+                               rtol=0, atol=3e-9 if ypr_locked[0] else 1e-12)
+    back, locked = ypr_to_gimbal(ypr)
+    assert -math.pi / 2 <= back[0, 1] <= math.pi / 2
+    np.testing.assert_allclose(_dji_camera(back), _dji_camera(g), rtol=0,
+                               atol=3e-9 if ypr_locked[0] else 1e-12)
+    if abs(abs(gpitch) - math.pi / 2) > 1e-6 and abs(gpitch) > 1e-6:
+        assert not locked[0]
+        _angle_close(back, g, 1e-9)
 
 
 def test_gimbal_definition_dji():
-    # DJI: gimbal pitch −90° is straight down (= ypr pitch 0), yaw and roll the same.
-    g = np.radians([[45.0, -90.0, 0.0], [-163.2, -89.9, 0.0], [10.0, -60.0, 2.0]])
-    np.testing.assert_allclose(np.degrees(gimbal_to_ypr(g)), [[45.0, 0.0, 0.0], [-163.2, 0.1, 0.0], [10.0, 30.0, 2.0]],
+    # DJI: gimbal pitch -90 deg is straight down (= ypr pitch 0); at nadir the roll
+    # turns the image about the vertical like the yaw; with roll 0, ypr pitch = gimbal + 90.
+    g = np.radians([[45.0, -90.0, 0.0], [-163.2, -89.9, 0.0], [10.0, -60.0, 0.0],
+                    [30.0, -90.0, 5.0]])
+    ypr, _ = gimbal_to_ypr(g)
+    np.testing.assert_allclose(np.degrees(ypr), [[45.0, 0.0, 0.0], [-163.2, 0.1, 0.0],
+                                                 [10.0, 30.0, 0.0], [35.0, 0.0, 0.0]],
                                atol=1e-12)
 
 
 def test_gimbal_looking_up_keeps_rotation():
-    g = np.radians([[10.0, 20.0, 0.0]])  # 20° above the horizon
-    ypr = gimbal_to_ypr(g)
+    g = np.radians([[10.0, 20.0, 0.0]])  # 20 deg above the horizon
+    ypr, _ = gimbal_to_ypr(g)
     np.testing.assert_allclose(np.degrees(ypr), [[-170.0, 70.0, 180.0]], atol=1e-12)
     np.testing.assert_allclose(ypr_matrix(ypr), ypr_matrix(g + [0.0, np.pi / 2, 0.0]), atol=1e-15)
+    back, _ = ypr_to_gimbal(ypr)
+    np.testing.assert_allclose(np.degrees(back), [[10.0, 20.0, 0.0]], atol=1e-12)
 
 
 @settings(max_examples=100, deadline=None)
 @given(st.floats(-10, 10), st.floats(-10, 10), st.floats(-10, 10))
 def test_canonical_ypr_same_rotation_in_range(yaw, pitch, roll):
     ypr = np.array([[yaw, pitch, roll]])
-    c = canonical_ypr(ypr)
+    c, _ = canonical_ypr(ypr)
     assert -math.pi < c[0, 0] <= math.pi and -math.pi < c[0, 2] <= math.pi
     assert -math.pi / 2 <= c[0, 1] <= math.pi / 2
     np.testing.assert_allclose(ypr_matrix(c), ypr_matrix(ypr), atol=1e-12)
@@ -243,13 +253,14 @@ def test_canonical_ypr_same_rotation_in_range(yaw, pitch, roll):
 
 def test_camera_gimbal_round_trip_with_positions():
     lon, lat = RNG.uniform(12, 18, 20), RNG.uniform(40, 60, 20)
-    g = np.column_stack([RNG.uniform(-np.pi, np.pi, 20), RNG.uniform(-2.0, -0.3, 20), RNG.uniform(-0.2, 0.2, 20)])
+    g = np.column_stack([RNG.uniform(-np.pi, np.pi, 20), RNG.uniform(-1.5, -0.3, 20),
+                         RNG.uniform(-0.2, 0.2, 20)])
     opk, locked, invalid = camera_opk_from_gimbal(g, lon, lat, UTM33, position_crs="EPSG:4326")
     assert not locked.any() and not invalid.any()
     back, locked, invalid = camera_gimbal_from_opk(opk, lon, lat, UTM33, position_crs="EPSG:4326")
     _angle_close(back, g, 1e-9)
     ypr, _, _ = camera_ypr_from_opk(opk, lon, lat, UTM33, position_crs="EPSG:4326")
-    _angle_close(ypr, gimbal_to_ypr(g), 1e-9)
+    _angle_close(ypr, gimbal_to_ypr(g)[0], 1e-9)
 
 
 # --- gimbal lock, invalid data, errors ---------------------------------------------------
