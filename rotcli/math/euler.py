@@ -48,11 +48,11 @@ Examples
 --------
 >>> import numpy as np
 >>> R = euler_to_matrix("ZYX", np.radians([[90.0, 0.0, 0.0]]))
->>> R[0].tolist()
+>>> (R[0] + 0.0).tolist()
 [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 >>> angles, locked = matrix_to_euler("zxz", R)
 >>> np.degrees(angles).round(12).tolist(), locked.tolist()
-[[90.0, 0.0, 0.0]], [True]]
+([[90.0, 0.0, 0.0]], [True])
 """
 
 from __future__ import annotations

@@ -158,7 +158,7 @@ def check_quats(q: np.ndarray, options: PoseOptions):
     bad = quat_norm_problems(q, normalize=options.normalize)
     safe = np.where(bad[:, None], [1.0, 0.0, 0.0, 0.0], q)
     unit = safe / np.where(bad, 1.0, norm)[:, None]
-    return unit, bad, lambda i: describe_quat_problem(float(norm[i]))
+    return unit, bad, lambda i: describe_quat_problem(float(norm[i])).text(cli=True)
 
 
 def check_matrices(m: np.ndarray, options: PoseOptions):
@@ -177,4 +177,4 @@ def check_matrices(m: np.ndarray, options: PoseOptions):
                                       else "matrix has a non-finite element")
     bad = matrix_problems(m)
     return np.where(bad[:, None, None], np.eye(3), m), bad, \
-        lambda i: describe_matrix_problem(m[i])
+        lambda i: describe_matrix_problem(m[i]).text(cli=True)

@@ -153,7 +153,7 @@ def _similarity(transform: dict | None, source: str):
     from rotcli.math.matrix import describe_matrix_problem, matrix_problems
 
     if matrix_problems(r):
-        raise DataError(f"chunk <rotation>: {describe_matrix_problem(r)}", source=source,
+        raise DataError(f"chunk <rotation>: {describe_matrix_problem(r).text()}", source=source,
                         line=transform["line"])
     s = float(transform.get("scale", [1.0])[0])
     if not np.isfinite(s) or s <= 0:
