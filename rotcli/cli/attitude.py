@@ -100,6 +100,14 @@ def convert_attitude_file(from_: str, to: str, *, keep: bool, crs, position_colu
 
     world = projected_crs(crs, option="--crs")
     pos_crs = parse_crs(position_crs, option="--position-crs") if position_crs else None
+    from rotcli.cli.crsops import area_notices
+    from rotcli.geodesy import geographic
+
+    # camera positions that cannot be in --crs (lon/lat read as metres, x/y swapped...)
+    outside = area_notices([(world, "--crs")])
+
+    def position_notices(x, y):
+        return outside(geographic(np.column_stack([x, y]), pos_crs or world))
     # The conformality warning of meridian_convergence: once, not once per chunk.
     first = threading.Lock()
     warned = [False]
@@ -141,7 +149,8 @@ def convert_attitude_file(from_: str, to: str, *, keep: bool, crs, position_colu
             def describe(i, _bad=decoded.invalid, _problem=decoded.problem):
                 return _problem(i).text(cli=True) if _bad[i] else _BAD_POSITION
         return RowResult(values=out, invalid=bad if bad.any() else None,
-                         invalid_reason=LazyReasons(len(values), describe), warnings=warn)
+                         invalid_reason=LazyReasons(len(values), describe), warnings=warn,
+                         notices=position_notices(x, y))
 
     kwargs["columns"] = (*columns, *positions)
     run_point_file(kwargs, convert_rows, edit=ColumnEdit(edit_mode, tuple(names), context=2),
