@@ -38,7 +38,6 @@ point number
 from __future__ import annotations
 
 import copy
-import math
 import os
 import struct
 from collections.abc import Callable, Sequence
@@ -53,8 +52,8 @@ __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSum
            "is_las_path", "require_laspy", "process_las"]
 
 LAS_SUFFIXES = (".las", ".laz")
-#: Points per chunk: ~34 MB of point records for format 3, plus the float64 coordinates.
-CHUNK_POINTS = 1 << 20
+#: Points per chunk: ~9 MB of point records (format 3), ~6 MB per float64 (n, 3) array.
+CHUNK_POINTS = 1 << 18
 INSTALL_HINT = "LAS/LAZ files need laspy with the lazrs backend: pip install 'rotcli[las]'"
 _I32 = (-(2 ** 31), 2 ** 31 - 1)
 
@@ -171,7 +170,7 @@ class _Job:
     """One run of :func:`process_las` (kept in one object so that a retry reuses it)."""
 
     def __init__(self, name, transform, options, header_edit, report, progress):
-        self.name = name
+        self.name = self.path = name
         self.transform = transform
         self.opt = options
         self.header_edit = header_edit
@@ -216,7 +215,7 @@ class _Job:
 
     def apply(self, first: int, xyz: np.ndarray):
         """(values, keep mask or None, skipped count) for one chunk."""
-        from rotcli.io.engine import RowResult   # the transform's result type, shared with CSV
+        from rotcli.io.records import RowResult   # the result type of CSV transforms too
 
         res = self.transform(xyz)
         invalid = None
@@ -306,6 +305,24 @@ class _Job:
                           tuple(map(float, offsets)), False)
 
 
+def _estimated_offsets(header, transform, scales) -> np.ndarray:
+    """The header's offsets if the transformed corners of its bounding box fit with them,
+    else offsets chosen for those corners (the header's again when none fit: measured later)."""
+    offsets = np.asarray(header.offsets, float)
+    corners = np.array([[(header.mins, header.maxs)[(i >> a) & 1][a] for a in range(3)]
+                        for i in range(8)], float)
+    with np.errstate(all="ignore"):
+        est = transform(corners)
+    est = np.asarray(getattr(est, "values", est), float)
+    if est.shape != (8, 3) or not np.all(np.isfinite(est)):
+        return offsets
+    lo, hi = est.min(axis=0), est.max(axis=0)
+    if _fits(lo, hi, scales, offsets):
+        return offsets
+    chosen = _choose_offset(lo, hi, scales)
+    return offsets if chosen is None else chosen
+
+
 def _keep_extra_bytes_records(source_header, writer_header) -> None:
     """The extra-bytes descriptions (and their min/max) as in the input: those dimensions
     are not changed, and laspy's per-chunk statistics depend on the chunking."""
@@ -364,7 +381,6 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
     name = os.fspath(source)
     check_not_input(output, source)
     job = _Job(name, transform, options, header_edit, report, progress)
-    job.path = name
     header = job.header()
     if header.point_count == 0:
         raise job.fail("no points in the file")
@@ -373,21 +389,8 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
         raise job.fail(f"the scale must be positive, got {' '.join(map(repr, scales.tolist()))}")
     compress = os.fspath(output).lower().endswith(".laz")
     fixed = options.offset is not None
-    if fixed:
-        offsets = np.asarray(options.offset, float)
-    else:
-        offsets = np.asarray(header.offsets, float)
-        corners = np.array([[(header.mins, header.maxs)[(i >> a) & 1][a] for a in range(3)]
-                            for i in range(8)], float)
-        with np.errstate(all="ignore"):
-            est = transform(corners)
-        est = np.asarray(getattr(est, "values", est), float)
-        if est.shape == (8, 3) and np.all(np.isfinite(est)):
-            lo, hi = est.min(axis=0), est.max(axis=0)
-            if not _fits(lo, hi, scales, offsets):
-                offsets = _choose_offset(lo, hi, scales)
-                if offsets is None:   # the estimate does not fit: measure
-                    offsets = np.asarray(header.offsets, float)
+    offsets = np.asarray(options.offset if fixed else _estimated_offsets(header, transform,
+                                                                        scales), float)
     changed = not np.array_equal(offsets, np.asarray(header.offsets, float))
     for attempt in range(2):
         try:
