@@ -6,7 +6,9 @@ Conventions
   an unreachable scheduler is a one-line error, before anything is written.
 - Per file: each (input, output) pair is one task running
   :func:`rotcli.cli.batch.job_in_worker`, the function a local worker process
-  runs, so the bytes are those of a local run.  The workers read the inputs
+  runs, so the bytes are those of a local run.  (Each task first restores
+  glibc's adaptive malloc thresholds, which dask's nanny turns off: 4-6x
+  slower numpy otherwise.)  The workers read the inputs
   and write the outputs themselves: they must see the same paths (a shared
   file system), and have rotcli installed.
 - One delimited-text input bigger than :data:`BLOCK_SIZE` is split into blocks
@@ -23,10 +25,40 @@ from rotcli.errors import DataError
 from rotcli.io.blocks import BLOCK_SIZE
 
 __all__ = ["CONNECT_TIMEOUT", "BLOCK_SIZE", "INSTALL_HINT", "connect", "run_on_cluster",
-           "block_job"]
+           "file_job", "block_job"]
 
 CONNECT_TIMEOUT = 5
 INSTALL_HINT = "--scheduler needs dask.distributed: pip install 'rotcli[dask]'"
+
+
+_MALLOC_TUNED = False
+
+
+def _tune_malloc() -> None:
+    """Undo, in this worker process, the ``MALLOC_TRIM_THRESHOLD_=65536`` that dask's nanny
+    sets: it turns off glibc's adaptive mmap threshold, so every array of more than
+    128 KiB is a fresh mmap and its pages are faulted in again (measured: a 50 000-point
+    tile 0.19 s in a plain process, 0.8-1.2 s in a dask worker; 0.13 s after this)."""
+    global _MALLOC_TUNED
+    if _MALLOC_TUNED:
+        return
+    _MALLOC_TUNED = True
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 64 << 20)    # M_MMAP_THRESHOLD: arrays below 64 MiB from the heap
+        libc.mallopt(-1, 128 << 20)   # M_TRIM_THRESHOLD: give memory back above 128 MiB free
+    except (OSError, AttributeError):   # not glibc
+        pass
+
+
+def file_job(recipe, spec, source: str, output: str):
+    """One file on a worker: :func:`rotcli.cli.batch.job_in_worker`."""
+    from rotcli.cli.batch import job_in_worker
+
+    _tune_malloc()
+    return job_in_worker(recipe, spec, source, output)
 
 
 def connect(address: str):
@@ -44,7 +76,7 @@ def connect(address: str):
 
 def run_on_cluster(address: str, recipe, spec, pairs):
     """Yield the JobResults of ``pairs`` run on the cluster at ``address``."""
-    from rotcli.cli.batch import JobResult, job_in_worker
+    from rotcli.cli.batch import JobResult
 
     client = connect(address)
     try:
@@ -54,7 +86,7 @@ def run_on_cluster(address: str, recipe, spec, pairs):
             yield _run_blocks(client, recipe, spec, *pairs[0])
             return
 
-        futures = client.map(job_in_worker, [recipe] * len(pairs), [spec] * len(pairs),
+        futures = client.map(file_job, [recipe] * len(pairs), [spec] * len(pairs),
                              [src for src, _ in pairs], [dst for _, dst in pairs], pure=False)
         where = {fut.key: pair for fut, pair in zip(futures, pairs)}
         for fut in as_completed(futures, loop=client.loop):
@@ -80,6 +112,7 @@ def block_job(recipe, path: str, start: int, end: int, first_line: int, layout):
     """One block of a big file, on a worker: :func:`rotcli.io.blocks.run_block`."""
     from rotcli.io.blocks import run_block
 
+    _tune_malloc()
     return run_block(path, start, end, first_line, layout, recipe.make())
 
 
@@ -97,10 +130,7 @@ def _run_blocks(client, recipe, spec, source: str, output: str):
                            or DEFAULT_COLUMNS, dims=recipe.dims,
                            block_size=BLOCK_SIZE)   # read here at run time: tests shrink it
         if plan is None:   # nothing to transform: one ordinary job
-            from rotcli.cli.batch import job_in_worker
-
-            return client.submit(job_in_worker, recipe, spec, source, output,
-                                 pure=False).result()
+            return client.submit(file_job, recipe, spec, source, output, pure=False).result()
         lay = plan.layout
         recipe.check_columns(lay.k, tuple(str(x) for x in lay.labels), source_name(source))
         starts = [a for a, _ in plan.blocks]

@@ -137,3 +137,21 @@ def test_without_laspy_one_line_saying_what_to_install(tmp_path, capsys, monkeyp
     assert code == 1
     assert err == "rotcli: error: LAS/LAZ files need laspy with the lazrs backend: " \
                   "pip install 'rotcli[las]'\n"
+
+
+def test_real_process_on_a_laz(tmp_path):
+    import os
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    src = make_las(tmp_path / "t.laz", n=300)
+    out = tmp_path / "o.laz"
+    res = subprocess.run([sys.executable, "-m", "rotcli", "transform", str(src), "--opk", "0",
+                          "0", "90", "-o", str(out)], capture_output=True, text=True,
+                         timeout=120, env=env)
+    assert res.returncode == 0, res.stderr
+    a, b = laspy.read(src), laspy.read(out)
+    assert np.array_equal(xyz(b), np.c_[-xyz(a)[:, 1], xyz(a)[:, 0], xyz(a)[:, 2]])
+    assert "offset re-chosen" in res.stderr and "largest quantisation error 0 m" in res.stderr
