@@ -30,8 +30,10 @@ Conventions
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import os
+import signal
 import time
 from dataclasses import dataclass, field
 
@@ -49,6 +51,7 @@ _CSV_ONLY = (("delimiter", "-d/--delimiter"), ("header", "--header/--no-header")
              ("columns", "-c/--columns"), ("decimal_comma", "--decimal-comma"),
              ("precision", "--precision"))
 _LAS_ONLY = (("las_scale", "--las-scale"), ("las_offset", "--las-offset"))
+_INTERRUPTED = False   # in a worker process: a Ctrl-C arrived
 
 
 class Recipe:
@@ -195,11 +198,23 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
 
 def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> JobResult:
     """:meth:`Recipe.run` in a worker: messages collected, a bad file becomes ``error``."""
+    global _INTERRUPTED
+    if _INTERRUPTED:   # Ctrl-C reached this worker: start nothing more
+        return JobResult(source, output, error=f"{source}: not started (interrupted)")
     reports: list[str] = []
+    in_pool = signal.getsignal(signal.SIGINT) is _note_interrupt
+    if in_pool:   # during a job Ctrl-C raises, so that the temporary output is removed
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         result = recipe.run(spec, source, output, report=reports.append)
     except (DataError, OSError, MemoryError) as err:
         result = JobResult(source, output, error=error_text(err))
+    except KeyboardInterrupt:   # the output's temporary file is already removed
+        _INTERRUPTED = True
+        raise
+    finally:
+        if in_pool:
+            signal.signal(signal.SIGINT, _note_interrupt)
     result.reports = reports
     return result
 
@@ -237,8 +252,6 @@ def _spec(kwargs: dict, inputs: list[str], file_format) -> JobSpec:
 
 def _plan(inputs: list[str], out_dir: str, suffix: str) -> list[tuple[str, str]]:
     """(input, output) pairs; the same output twice, or over an input, is an error."""
-    from rotcli.io import check_not_input
-
     if "-" in inputs:
         raise click.UsageError("standard input cannot be written to --out-dir; give file names")
     pairs = [(src, os.path.join(out_dir, output_name(src, suffix))) for src in inputs]
@@ -249,8 +262,23 @@ def _plan(inputs: list[str], out_dir: str, suffix: str) -> list[tuple[str, str]]
             raise click.UsageError(f"{seen[key]} and {src} would both be written to {dst} "
                                    "(inputs with the same name; use separate runs or --suffix)")
         seen[key] = src
-    for src, dst in pairs:
-        check_not_input(dst, *inputs)
+    # an output over an input: by path, or the same file through a link (one stat each)
+    same = {os.path.normcase(os.path.abspath(src)) for src in inputs}
+    nodes = set()
+    for src in inputs:
+        try:
+            st = os.stat(src)
+            nodes.add((st.st_dev, st.st_ino))
+        except OSError:
+            pass
+    for _, dst in pairs:
+        try:
+            st = os.stat(dst)
+            node = (st.st_dev, st.st_ino)
+        except OSError:
+            node = None
+        if os.path.normcase(os.path.abspath(dst)) in same or node in nodes:
+            raise DataError("refusing to write over the input file", source=dst)
     return pairs
 
 
@@ -328,6 +356,10 @@ def _run_local(recipe, spec, pairs, workers):
 
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
     context = multiprocessing.get_context(method)
+    if method == "forkserver":
+        # imported once in the server (which ignores Ctrl-C), not in every worker: quick
+        # workers, and no Ctrl-C traceback from a worker caught importing
+        context.set_forkserver_preload(["rotcli.cli.batch", "rotcli.io"])
     with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                              initializer=_worker_start) as pool:
         futures = {pool.submit(job_in_worker, recipe, spec, src, dst): (src, dst)
@@ -340,15 +372,27 @@ def _run_local(recipe, spec, pairs, workers):
                     src, dst = futures[fut]
                     yield JobResult(src, dst, error=f"{src}: the worker process stopped "
                                     "unexpectedly (out of memory?)")
+        except KeyboardInterrupt:   # (`kill -INT` of this process alone): tell the workers
+            for child in multiprocessing.active_children():
+                with contextlib.suppress(OSError):
+                    os.kill(child.pid, signal.SIGINT)
+            raise
         finally:
             for fut in futures:
                 fut.cancel()
 
 
+def _note_interrupt(signum, frame) -> None:
+    global _INTERRUPTED
+    _INTERRUPTED = True
+
+
 def _worker_start() -> None:
-    """Worker processes end with their parent (Linux's PR_SET_PDEATHSIG)."""
-    import signal
+    """A worker notes Ctrl-C between jobs (and then starts none), raises it during one;
+    it ends with its parent (Linux's PR_SET_PDEATHSIG)."""
     import sys
+
+    signal.signal(signal.SIGINT, _note_interrupt)
 
     if sys.platform.startswith("linux"):
         import ctypes

@@ -146,3 +146,38 @@ def test_poses_in_several_files(tmp_path, capsys):
             (tmp_path / f"single{i}.json").read_bytes()
     res = invoke("poses", *srcs, "--out-dir", tmp_path / "o2")
     assert res.exit_code == 2 and "give --to FORMAT with --out-dir" in res.stderr
+
+
+def test_ctrl_c_leaves_no_partial_output_and_starts_nothing_more(tmp_path):
+    import glob
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    rng = np.random.default_rng(1)
+    block = "".join(f"{a:.3f},{b:.3f},{c:.3f}\n" for a, b, c in rng.uniform(0, 1e6, (20000, 3)))
+    srcs = []
+    for i in range(6):
+        srcs.append(tmp_path / f"t{i}.csv")
+        srcs[-1].write_text("x,y,z\n" + block * 12)
+    out = tmp_path / "out"
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen([sys.executable, "-m", "rotcli", "transform", *map(str, srcs),
+                             "--opk", "1", "2", "3", "--out-dir", str(out), "-j", "2"],
+                            stderr=subprocess.PIPE, env=env, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(glob.glob(str(out / ".*.tmp"))) < 2:
+        time.sleep(0.02)   # both workers inside a job
+    assert proc.poll() is None, "finished before the interrupt: make the files bigger"
+    os.killpg(proc.pid, signal.SIGINT)   # as a terminal's Ctrl-C: the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert b"Traceback" not in err
+    time.sleep(0.5)
+    left = sorted(p.name for p in out.iterdir())
+    assert not [n for n in left if n.endswith(".tmp")]
+    assert len(left) <= 2     # at most the files that were finishing; none started after
