@@ -19,7 +19,7 @@ import warnings
 import click
 
 from rotcli.cli.version import version_option
-from rotcli.errors import DataError
+from rotcli.errors import DataError, RotcliWarning
 
 __all__ = ["cli", "main", "error_text"]
 
@@ -99,9 +99,17 @@ def cli() -> None:
     """
 
 
+#: numpy's floating-point warnings ("overflow encountered in multiply", …): never shown;
+#: rotcli checks the values itself and says what is wrong with them.
+_NUMPY_FLOAT = (r"(invalid value|overflow|divide by zero|underflow) encountered")
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    text = str(message)
-    click.echo(f"rotcli: warning: {text}", err=True)
+    if issubclass(category, RotcliWarning):
+        click.echo(f"rotcli: warning: {message}", err=True)
+    else:   # another library's warning: not dressed up as one of rotcli's
+        click.echo(warnings.formatwarning(message, category, filename, lineno, line).rstrip(),
+                   err=True)
 
 
 def _quiet_stdout() -> None:
@@ -129,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     debug = os.environ.get("ROTCLI_DEBUG") == "1" or "--debug" in args
     with warnings.catch_warnings():   # restores the warning hooks on the way out
         warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", _NUMPY_FLOAT, RuntimeWarning)
         warnings.showwarning = _show_warning
         try:
             result = cli.main(args=args, prog_name="rotcli", standalone_mode=False)

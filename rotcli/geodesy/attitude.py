@@ -103,24 +103,11 @@ from rotcli.math.euler import (canonical_ypr, gimbal_to_ypr, matrix_to_ypr, ypr_
                                ypr_to_gimbal)
 from rotcli.math.opk import matrix_to_opk, opk_to_matrix, sin_cos
 
-__all__ = [
-    "C_BB",
-    "SWAP_NED_ENU",
-    "ypr_matrix",
-    "matrix_to_ypr",
-    "world_from_navigation",
-    "projected_crs",
-    "positions_to_crs",
-    "meridian_convergence",
-    "ypr_to_opk",
-    "opk_to_ypr",
-    "gimbal_to_ypr",
-    "ypr_to_gimbal",
-    "canonical_ypr",
-    "camera_opk_from_ypr",
-    "camera_ypr_from_opk",
-    "camera_opk_from_gimbal",
-    "camera_gimbal_from_opk",
+__all__ = [  # ypr/gimbal functions re-exported from rotcli.math.euler, where they live
+    "C_BB", "SWAP_NED_ENU", "ypr_matrix", "matrix_to_ypr", "gimbal_to_ypr", "ypr_to_gimbal",
+    "canonical_ypr", "world_from_navigation", "projected_crs", "positions_to_crs",
+    "meridian_convergence", "ypr_to_opk", "opk_to_ypr", "camera_opk_from_ypr",
+    "camera_ypr_from_opk", "camera_opk_from_gimbal", "camera_gimbal_from_opk",
 ]
 
 #: Camera frame B (x right, y image top, z back) → body frame b (x fwd, y right, z down).
