@@ -48,6 +48,8 @@ Examples:
   rotcli convert --opk 10 20 30 --to quat
   rotcli convert --quat 0.5 0.5 0.5 0.5 --to opk --out-units gon
   rotcli convert --matrix 0 -1 0 1 0 0 0 0 1 --to all
+  rotcli convert --euler ZYX 30 10 5 --to euler:zxz
+  rotcli convert --opk 10 20 30 --to rotvec
   rotcli convert poses.csv --from opk --to quat -c omega,phi,kappa -o poses_q.csv
 """
 
@@ -69,7 +71,8 @@ Examples:
 @point_file_options
 @common_options
 def convert(from_, to, fmt, keep, crs, position_columns, position_crs, **kwargs):
-    """Convert orientations between ΩΦΚ, quaternions, axis–angle and matrices.
+    """Convert orientations between ΩΦΚ, quaternions, axis–angle, matrices,
+    rotation vectors and Euler angles of any axis sequence.
 
     Single value: give one orientation option and --to; the result is printed
     as plain numbers (q0 q1 q2 q3 for quat; Ω Φ Κ; AX AY AZ θ; three rows of
