@@ -8,8 +8,10 @@ Conventions
   (``[ax, ay, az, angle]`` in ``units``) are written for people; when present
   on reading they must agree with ``matrix`` to :data:`AGREEMENT_TOLERANCE`
   (elements of the matrices they give), else it is an error.
-- ``rmse``, ``max_residual`` and ``points`` (written by ``rotcli fit``) are read
-  and ignored. Any other key is an error: a typo must not pass silently.
+- ``rmse``, ``max_residual``, ``points`` and the fit statistics
+  (``rmse_horizontal``, ``rmse_vertical``, ``sigma0``, ``redundancy``, ``std``,
+  ``outlier_k``, ``outliers``), written by ``rotcli fit``, are read and
+  ignored. Any other key is an error: a typo must not pass silently.
 
 Glossary
 --------
@@ -41,7 +43,9 @@ AGREEMENT_TOLERANCE = 1e-6
 #: The forms written for people, by their key (from the form registry: ``params_key``).
 _FORM_KEYS = {f.params_key: f for f in FORMS.values() if f.params_key}
 _KNOWN = {"rotcli", "matrix", "translation", "scale", "units", *_FORM_KEYS}
-_IGNORED = {"rmse", "max_residual", "points"}
+#: Written by ``rotcli fit`` for people (its statistics); read and ignored.
+_IGNORED = {"rmse", "max_residual", "points", "rmse_horizontal", "rmse_vertical", "sigma0",
+            "redundancy", "std", "outlier_k", "outliers"}
 
 
 @dataclass

@@ -70,7 +70,7 @@ def parse_text(out: str):
         key, _, rest = lines[i].partition(" ")
         fields[key] = rest
         i += 1
-    assert lines[i] == "id dx dy dz d"
+    assert lines[i] == "id dx dy dz d outlier"
     rows = [ln.split(" ") for ln in lines[i + 1:]]
     return fields, rows
 
@@ -93,8 +93,10 @@ def test_text_output_recovers_the_similarity(files):
     # both files carry the same unique ids: paired by them, and said so
     assert res.stderr == PAIRED_BY_ID
     fields, rows = parse_text(res.stdout)
-    assert set(fields) == {"opk", "units", "quat", "translation", "scale", "rmse",
-                           "max_residual", "points"}
+    assert set(fields) == {"opk", "units", "quat", "translation", "scale", "scale_ppm",
+                           "sigma0", "redundancy", "std_translation", "std_opk",
+                           "std_scale_ppm", "rmse", "rmse_horizontal", "rmse_vertical",
+                           "max_residual", "points", "outlier_k", "outliers"}
     assert fields["units"] == "deg" and fields["points"] == str(N)
     R_own, T_own, s_own = umeyama(SRC, TGT)
     R_opk = opk_matrix([float(v) for v in fields["opk"].split()])
@@ -268,7 +270,7 @@ def test_residuals_file(tmp_path, files):
     res = invoke("fit", src, tgt, "--id", "id", "--residuals", res_file, "--format", "json")
     assert res.exit_code == 0, res.output
     lines = res_file.read_text().splitlines()
-    assert lines[0] == "id,dx,dy,dz,d"
+    assert lines[0] == "id,dx,dy,dz,d,outlier"
     rows = [ln.split(",") for ln in lines[1:]]
     assert [r[0] for r in rows] == [f"P{i + 1}" for i in range(N)]
     R_own, T_own, s_own = umeyama(SRC, TGT)

@@ -25,6 +25,8 @@ Examples:
   rotcli fit examples/source.csv examples/target.csv
   rotcli fit local.csv utm.csv --id id -o params.json --residuals res.csv
   rotcli transform local.csv --params params.json      # reproduces the fitted target
+  rotcli fit plan_local.csv plan_grid.csv -c e,n --precision 3       # 2-D: a, b, θ, s
+  rotcli fit local.csv utm.csv --format proj           # the PROJ +proj=helmert step
 """
 
 _UNITS = click.Choice([u.value for u in AngleUnit], case_sensitive=False)
@@ -50,12 +52,18 @@ _UNITS = click.Choice([u.value for u in AngleUnit], case_sensitive=False)
 @click.option("--residuals", "residuals_out", default=None,
               type=click.Path(allow_dash=True, dir_okay=False),
               help="Write a point file of id, dx, dy, dz, |d| here.")
-@format_option("text", "json")
+@click.option("--2d", "planar", is_flag=True,
+              help="Fit the 2-D similarity (a, b, θ, s) on the first two coordinates "
+                   "(the default when two columns are read).")
+@click.option("--outlier-k", type=click.FloatRange(min=0, min_open=True), default=3.0,
+              show_default=True, metavar="K",
+              help="Flag a pair when a residual component exceeds K·σ₀.")
+@format_option("text", "json", "proj")
 @precision_option
 @point_format_options
 @common_options
 def fit(source, target, id_column, by_order, no_scale, weights_column, target_columns, units,
-        params_out, residuals_out, fmt, precision, **kwargs):
+        params_out, residuals_out, planar, outlier_k, fmt, precision, **kwargs):
     """Fit the similarity X ≈ T + s·R·x mapping SOURCE points onto TARGET points.
 
     Closed-form least squares (Umeyama's SVD method, equivalent to Horn's
@@ -63,14 +71,15 @@ def fit(source, target, id_column, by_order, no_scale, weights_column, target_co
     --id; without it, by a column both files share (same name, not a
     coordinate, unique values in both; said on stderr); else, or with
     --by-order, by row order.  Prints R (as ΩΦΚ in --units and as a quaternion),
-    T, s, the RMSE, the largest residual and each point's residual.
+    T, s, σ₀ with its redundancy (3n − 7), the standard deviation of every
+    parameter, the RMSE (horizontal and vertical too), the largest residual
+    and each point's residual, flagged when a component exceeds K·σ₀.  Two
+    columns (or --2d): the 2-D similarity, redundancy 2n − 4.
     """
     from dataclasses import replace
 
     from rotcli.cli.options import point_file_options_from
     from rotcli.io import read_points, source_name
-    from rotcli.math.fit import fit_similarity
-
     if source == "-" and target == "-":
         raise click.UsageError("SOURCE and TARGET cannot both be standard input")
     _check_outputs(source, target, params_out, residuals_out)
@@ -94,7 +103,7 @@ def fit(source, target, id_column, by_order, no_scale, weights_column, target_co
         for path, opts in ((source, options), (target, tgt_options)):
             if not isinstance(path, str):
                 path.seek(0)
-            tables.append(read_points(path, options=opts, dims=(3,), id_column=ident,
+            tables.append(read_points(path, options=opts, dims=(2, 3), id_column=ident,
                                       report=report))
         return tables
 
@@ -120,13 +129,46 @@ def fit(source, target, id_column, by_order, no_scale, weights_column, target_co
         raise DataError(f"{err.message} (paired by the shared column {id_spec!r}; --by-order "
                         "pairs by row order)", source=err.source, line=err.line,
                         column=err.column) from None
+    if x.shape[1] != X.shape[1]:
+        raise DataError(f"SOURCE has {x.shape[1]} coordinate columns and TARGET has "
+                        f"{X.shape[1]}: give both the same (-c, --target-columns), or --2d",
+                        source=f"{source_name(source)}, {source_name(target)}")
+    planar = planar or x.shape[1] == 2
     try:
-        result = fit_similarity(x, X, weights=w, with_scale=not no_scale)
+        report = _fit(x, X, w, ids, planar=planar, with_scale=not no_scale,
+                      outlier_k=outlier_k, units=AngleUnit(units), precision=precision)
     except DataError as err:
         # degenerate geometry is about the pair of files: name both
         raise err.located(source=f"{source_name(source)}, {source_name(target)}") from None
-    out_units = AngleUnit(units)
-    _write_outputs(result, ids, out_units, fmt, precision, params_out, residuals_out)
+    from rotcli.cli.fitreport import write_fit_outputs
+
+    write_fit_outputs(report, fmt, params_out, residuals_out)
+
+
+def _fit(x, X, w, ids, *, planar, with_scale, outlier_k, units, precision):
+    """Fit in 3-D or 2-D, with the statistics; the FitReport that prints it."""
+    from rotcli.cli.fitreport import FitReport
+    from rotcli.math.fit import fit_similarity
+    from rotcli.math.fit2d import fit_plane_similarity
+    from rotcli.math.fitstats import plane_statistics, similarity_statistics
+    from rotcli.math.rotation import Rotation, Similarity
+
+    if planar:
+        x, X = x[:, :2], X[:, :2]
+        result = fit_plane_similarity(x, X, weights=w, with_scale=with_scale)
+        stats = plane_statistics(x, result.residuals, result.angle, result.scale, weights=w,
+                                 with_scale=with_scale, outlier_k=outlier_k)
+        similarity = Similarity(Rotation.from_angle(result.angle, "rad"),
+                                [*result.translation, 0.0], result.scale)
+    else:
+        result = fit_similarity(x, X, weights=w, with_scale=with_scale)
+        stats = similarity_statistics(x, result.residuals, result.matrix, result.scale,
+                                      weights=w, with_scale=with_scale, outlier_k=outlier_k)
+        similarity = Similarity(Rotation.from_matrix(result.matrix), result.translation,
+                                result.scale)
+    extent = float(np.sqrt(((x - x.mean(axis=0)) ** 2).sum(axis=1)).max())
+    return FitReport(planar=planar, similarity=similarity, result=result, stats=stats, ids=ids,
+                     units=units, precision=precision, extent=extent)
 
 
 def _check_outputs(source, target, params_out, residuals_out) -> None:
@@ -200,9 +242,10 @@ def _align_by_line(wtab, src, option: str) -> np.ndarray:
 
 
 def pair_points(src, tgt, *, by_id: bool, weights=None):
-    """(ids, source (N,3), target (N,3), weights) paired by row order or by id."""
+    """(ids, source (N,k), target (N,k), weights) paired by row order or by id."""
     # a file without data rows reads as shape (0, 0): make it (0, 3)
-    src_values, tgt_values = (np.reshape(t.values, (len(t.values), 3)) for t in (src, tgt))
+    src_values, tgt_values = (np.reshape(t.values, (len(t.values), -1)) if np.size(t.values)
+                              else np.zeros((0, 3)) for t in (src, tgt))
     if not by_id:
         if len(src_values) != len(tgt_values):
             raise DataError(f"SOURCE has {len(src_values)} points and TARGET has "
@@ -234,53 +277,3 @@ def pair_points(src, tgt, *, by_id: bool, weights=None):
                         source=tgt.source_name, line=int(tgt.lines[tgt_index[first]]))
     order = np.array([tgt_index[ident] for ident in src_ids], dtype=np.intp)
     return [str(i) for i in src_ids], src_values, tgt_values[order], weights
-
-
-def _write_outputs(result, ids, units, fmt, precision, params_out, residuals_out) -> None:
-    from rotcli.io.params import Params, params_to_json, write_params
-    from rotcli.math.rotation import Rotation, Similarity
-
-    rotation = Rotation.from_matrix(result.matrix)
-    similarity = Similarity(rotation, result.translation, result.scale)
-    extras = {"rmse": result.rmse, "max_residual": result.max_residual, "points": result.points}
-    params = Params(similarity, extras)
-    if params_out is not None:
-        write_params(params_out, params, units)
-    norms = np.linalg.norm(result.residuals, axis=1)
-    if residuals_out is not None:
-        from rotcli.io import write_table
-
-        rows = [[ident, *res.tolist(), float(n)] for ident, res, n in
-                zip(ids, result.residuals, norms)]
-        write_table(residuals_out, ["id", "dx", "dy", "dz", "d"], rows, precision=precision)
-    if fmt == "json":
-        click.echo(params_to_json(params, units), nl=False)
-        return
-    opk = rotation.as_opk(units)
-    quat = rotation.as_quat()
-    if fmt is None and stdout_is_terminal():
-        summary = [
-            ("omega phi kappa", f"{format_row(opk, precision)} {units}"),
-            ("quaternion q0 q1 q2 q3", format_row(quat, precision)),
-            ("translation", format_row(result.translation, precision)),
-            ("scale", format_number(result.scale, precision)),
-            ("rmse", format_number(result.rmse, precision)),
-            ("max residual", format_number(result.max_residual, precision)),
-            ("points", str(result.points)),
-        ]
-        print_table("X ≈ T + s·R·x", ["", "value"], [list(r) for r in summary])
-        print_table("residuals X − (T + s·R·x)", ["id", "dx", "dy", "dz", "|d|"],
-                    [[ident, *(format_number(v, precision) for v in res), format_number(n, precision)]
-                     for ident, res, n in zip(ids, result.residuals, norms)])
-        return
-    click.echo(f"opk {format_row(opk, precision)}")
-    click.echo(f"units {units}")
-    click.echo(f"quat {format_row(quat, precision)}")
-    click.echo(f"translation {format_row(result.translation, precision)}")
-    click.echo(f"scale {format_number(result.scale, precision)}")
-    click.echo(f"rmse {format_number(result.rmse, precision)}")
-    click.echo(f"max_residual {format_number(result.max_residual, precision)}")
-    click.echo(f"points {result.points}")
-    click.echo("id dx dy dz d")
-    for ident, res, n in zip(ids, result.residuals, norms):
-        click.echo(f"{ident} {format_row(res, precision)} {format_number(n, precision)}")
