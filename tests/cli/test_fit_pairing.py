@@ -73,9 +73,9 @@ def test_residual_ids_and_stdin_target(shuffled):
     res = invoke("fit", src, "-", input=tgt.read_bytes())
     assert res.exit_code == 0, res.output
     assert res.stderr == NOTE.format("id")
-    body = res.stdout.split("id dx dy dz d\n", 1)[1].splitlines()
+    body = res.stdout.split("id dx dy dz d outlier\n", 1)[1].splitlines()
     assert [line.split(" ")[0] for line in body] == IDS   # SOURCE order, by id
-    assert max(abs(float(v)) for line in body for v in line.split(" ")[1:]) < 1e-6
+    assert max(abs(float(v)) for line in body for v in line.split(" ")[1:5]) < 1e-6
 
 
 def test_names_match_case_insensitively_in_source_order(tmp_path):
