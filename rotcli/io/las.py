@@ -178,6 +178,9 @@ class _Job:
         self.progress = progress
         self.errors = _read_errors()
         self.laspy = require_laspy()
+        # reported after the pass that writes (not the measuring one, nor a failed attempt)
+        self.notices: dict[str, list[int]] = {}   # reason -> [first point, count]
+        self.skips: list[str] = []
 
     def fail(self, message: str, number: int | None = None) -> DataError:
         where = f"point {number}: " if number is not None else ""
@@ -222,6 +225,11 @@ class _Job:
         reason = "invalid point"
         if isinstance(res, RowResult):
             invalid, reason = res.invalid, res.invalid_reason
+            for mask, why in list(res.warnings) + list(res.notices):   # once per file
+                hits = np.flatnonzero(np.asarray(mask, bool))
+                if len(hits):
+                    seen = self.notices.setdefault(why, [first + int(hits[0]), 0])
+                    seen[1] += len(hits)
             res = res.values
         out = np.asarray(res, dtype=np.float64)
         if out.shape != xyz.shape:
@@ -237,7 +245,7 @@ class _Job:
             raise self.fail(why, first + int(idx[0]))
         for i in idx.tolist():
             r = reason if isinstance(reason, str) else str(reason[i])
-            self.report(f"skipped: {self.name}: point {first + i}: {r}")
+            self.skips.append(f"skipped: {self.name}: point {first + i}: {r}")
         return out, ~bad, len(idx)
 
     # -------------------------------------------------------------- passes
@@ -354,7 +362,9 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
     header_edit
         ``f(header)`` applied to the output header before it is written.
     report
-        Receives the ``skipped: …`` lines of ``options.skip_invalid``.
+        Receives the ``skipped: …`` lines of ``options.skip_invalid``, and once per
+        reason the warnings and notices of a RowResult (``warning: tile.laz:
+        point 17: <reason> (N points, this the first)``).
     progress
         ``f(points done, points in the file)``.
 
@@ -394,8 +404,15 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
     changed = not np.array_equal(offsets, np.asarray(header.offsets, float))
     for attempt in range(2):
         try:
+            job.notices.clear()
+            job.skips.clear()
             summary = job.write(output, header, scales, offsets, compress)
             summary.offset_changed = changed
+            for line in job.skips:
+                report(line)
+            for why, (number, count) in job.notices.items():
+                report(f"warning: {name}: point {number}: {why} "
+                       f"({count} point{'s' if count != 1 else ''}, this the first)")
             return summary
         except _Overflow as over:
             axis = "xyz"[over.axis]

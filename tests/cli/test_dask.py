@@ -192,3 +192,19 @@ def test_blocks_name_the_same_bad_line_as_a_local_run(tmp_path, capsys, schedule
     assert code == code2 == 0
     assert local.splitlines() == err.splitlines()[:len(local.splitlines())]
     assert (tmp_path / "cluster.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+
+
+def test_laz_tiles_on_the_cluster_match_the_local_run(tmp_path, capsys, scheduler):
+    pytest.importorskip("laspy")
+    from tests.lasutil import make_las
+
+    srcs = [make_las(tmp_path / f"t{i}.laz", n=300, seed=i) for i in range(2)]
+    code, _, err = run(capsys, "transform", *srcs, *OPK[:4], "--out-dir", tmp_path / "local",
+                       "-j", 1)
+    assert code == 0, err
+    code, _, err = run(capsys, "transform", *srcs, *OPK[:4], "--out-dir", tmp_path / "cluster",
+                       "--scheduler", scheduler)
+    assert code == 0, err
+    for s in srcs:
+        assert (tmp_path / "cluster" / s.name).read_bytes() == \
+            (tmp_path / "local" / s.name).read_bytes()

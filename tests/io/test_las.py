@@ -224,3 +224,25 @@ def test_without_laspy_one_line_saying_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "laspy", None)
     with pytest.raises(DataError, match=r"pip install 'rotcli\[las\]'"):
         require_laspy()
+
+
+def test_notices_once_per_file_and_skips_once_despite_a_measuring_pass(tmp_path):
+    src = make_las(tmp_path / "in.las", n=30)
+
+    def f(v):
+        out = v.copy()
+        bad = np.zeros(len(v), bool)
+        far = np.zeros(len(v), bool)
+        if len(v) == 30:
+            bad[[2]] = True
+            far[[5, 6, 7]] = True
+            out[:, 0] += 3e6   # beyond the header's offset, unseen by the corners: a retry
+        notes = [(far, "outside the area of use of --to-crs")]
+        return RowResult(out, invalid=bad, invalid_reason="PROJ cannot", notices=notes)
+    reports = []
+    s = process_las(src, tmp_path / "out.las", f, options=LasOptions(skip_invalid=True),
+                    report=reports.append)
+    assert s.offset_changed and s.points == 29
+    assert reports == [f"skipped: {src}: point 3: PROJ cannot",
+                       f"warning: {src}: point 6: outside the area of use of --to-crs "
+                       "(3 points, this the first)"]
