@@ -80,6 +80,10 @@ class Recipe:
         """:meth:`make` for one job whose messages (not about a row) go to ``report``."""
         return self.make()
 
+    def bind_las(self, report, header, source: str):
+        """:meth:`bind` for a LAS/LAZ file, whose header (its CRS, say) may matter."""
+        return self.bind(report)
+
     def check_columns(self, k: int, names, source: str) -> None:
         """Raise DataError when the selected columns do not suit the transform."""
 
@@ -160,15 +164,15 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
             processes: bool = False) -> JobResult:
     """Run ``recipe`` on one file; errors propagate (DataError, OSError)."""
     result = JobResult(source, output)
-    transform = recipe.bind(report)
     if is_las(source, spec.file_format):
-        from rotcli.io.las import process_las
+        from rotcli.io.las import process_las, read_header
 
         if source == "-":
             raise DataError("LAS/LAZ input must be a file, not standard input")
         if output in (None, "-"):
             raise DataError("LAS/LAZ output needs a file name (-o FILE.laz or --out-dir)",
                             source=source)
+        transform = recipe.bind_las(report, read_header(source), source)
         las_progress = None
         if progress is not None:
             size = os.path.getsize(source)
@@ -185,6 +189,7 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
         return result
     from rotcli.io import process_points, source_name
 
+    transform = recipe.bind(report)
     name = source_name(source)
     extra = {} if recipe.default_columns is None else {"default_columns": recipe.default_columns}
     summary = process_points(source, "-" if output is None else output, transform,

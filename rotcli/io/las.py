@@ -49,7 +49,7 @@ from rotcli.errors import DataError
 from rotcli.io.atomic import atomic_output, check_not_input
 
 __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSummary",
-           "is_las_path", "require_laspy", "process_las"]
+           "is_las_path", "require_laspy", "read_header", "process_las"]
 
 LAS_SUFFIXES = (".las", ".laz")
 #: Points per chunk: ~9 MB of point records (format 3), ~6 MB per float64 (n, 3) array.
@@ -329,6 +329,20 @@ def _estimated_offsets(header, transform, scales) -> np.ndarray:
         return offsets
     chosen = _choose_offset(lo, hi, scales)
     return offsets if chosen is None else chosen
+
+
+def read_header(path):
+    """The laspy header of a LAS/LAZ file (DataError if it cannot be read).
+
+    Examples
+    --------
+    >>> import laspy, os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "t.las")
+    >>> laspy.create(point_format=6, file_version="1.4").write(p)
+    >>> read_header(p).point_format.id
+    6
+    """
+    return _Job(os.fspath(path), None, LasOptions(), None, None, None).header()
 
 
 def _keep_extra_bytes_records(source_header, writer_header) -> None:

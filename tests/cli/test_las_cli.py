@@ -155,3 +155,26 @@ def test_real_process_on_a_laz(tmp_path):
     a, b = laspy.read(src), laspy.read(out)
     assert np.array_equal(xyz(b), np.c_[-xyz(a)[:, 1], xyz(a)[:, 0], xyz(a)[:, 2]])
     assert "offset re-chosen" in res.stderr and "largest quantisation error 0 m" in res.stderr
+
+
+def test_reproject_reads_the_files_crs_record_when_from_crs_is_not_given(tmp_path, capsys):
+    src = make_las(tmp_path / "utm.laz", n=50)          # its record: EPSG:32633
+    code, _, err = run(capsys, "reproject", src, "--to-crs", "EPSG:3035", "-o", tmp_path / "a.laz")
+    assert code == 0, err
+    code, _, err = run(capsys, "reproject", src, "--from-crs", "EPSG:32633", "--to-crs",
+                       "EPSG:3035", "-o", tmp_path / "b.laz")
+    assert code == 0 and "warning" not in err
+    a, b = laspy.read(tmp_path / "a.laz"), laspy.read(tmp_path / "b.laz")
+    assert np.array_equal(a.points.array, b.points.array)
+    code, _, err = run(capsys, "reproject", src, "--from-crs", "EPSG:32634", "--to-crs",
+                       "EPSG:3035", "-o", tmp_path / "c.laz")
+    assert code == 0
+    assert f"rotcli: warning: {src}: its CRS record is 'WGS 84 / UTM zone 33N', not " \
+           "--from-crs 'WGS 84 / UTM zone 34N'; the points are read in --from-crs" in err
+    bare = make_las(tmp_path / "bare.las", n=5, crs=None)
+    code, _, err = run(capsys, "reproject", bare, "--to-crs", "EPSG:3035", "-o", tmp_path / "d.las")
+    assert code == 1 and err == f"rotcli: error: {bare}: the file has no CRS record: give " \
+                                "--from-crs\n"
+    (tmp_path / "p.csv").write_text("x,y,z\n1,2,3\n")
+    res = invoke("reproject", tmp_path / "p.csv", "--to-crs", "EPSG:3035")
+    assert res.exit_code == 2 and "give --from-crs" in res.stderr

@@ -68,6 +68,29 @@ class ReprojectRecipe(Recipe):
                              invalid_reason=cannot, notices=notices(lonlat))
         return with_ballpark_hint(move)
 
+    def bind_las(self, report, header, source: str):
+        """--from-crs, or the file's CRS record when it is not given (and a warning when
+        the two differ)."""
+        from dataclasses import replace
+
+        from rotcli.geodesy import parse_crs
+        from rotcli.geodesy.lascrs import las_crs
+
+        try:
+            recorded = las_crs(header)
+        except DataError as err:
+            raise err.located(source=source) from None
+        if self.from_crs is None:
+            if recorded is None:
+                raise DataError("the file has no CRS record: give --from-crs", source=source)
+            return replace(self, from_crs=recorded.to_wkt()).bind(report)
+        given = parse_crs(self.from_crs, option="--from-crs")
+        if recorded is not None and report is not None and not recorded.equals(
+                given, ignore_axis_order=True):
+            report(f"warning: {source}: its CRS record is {recorded.name!r}, not --from-crs "
+                   f"{given.name!r}; the points are read in --from-crs")
+        return self.bind(report)
+
     def check_columns(self, k: int, names, source: str) -> None:
         from rotcli.geodesy import parse_crs
 
@@ -86,7 +109,9 @@ class ReprojectRecipe(Recipe):
 
 @click.command(epilog=EXAMPLES)
 @many_files_options
-@click.option("--from-crs", required=True, help="CRS of the points (anything pyproj accepts).")
+@click.option("--from-crs", default=None,
+              help="CRS of the points (anything pyproj accepts); LAS/LAZ: default the file's "
+                   "CRS record.")
 @click.option("--to-crs", required=True, help="CRS to write the points in.")
 @operation_options
 @common_options
@@ -105,10 +130,17 @@ def reproject(from_crs, to_crs, allow_ballpark, show_operation, **kwargs):
     error naming the grid, unless --allow-ballpark.  Points outside the area
     of use of --from-crs or --to-crs are warned about (once per file).
     """
+    from rotcli.cli.batch import expand_inputs, is_las
     from rotcli.geodesy import parse_crs, transformer
-    source_crs = parse_crs(from_crs, option="--from-crs")
+
     target_crs = parse_crs(to_crs, option="--to-crs")
-    transformer(source_crs, target_crs)  # fail on "no operation" before reading any data
+    if from_crs is None:
+        fmt = kwargs.get("file_format")
+        if not all(is_las(p, fmt and fmt.lower()) for p in expand_inputs(kwargs["files"])):
+            raise click.UsageError("give --from-crs (only LAS/LAZ files carry a CRS record)")
+    else:
+        source_crs = parse_crs(from_crs, option="--from-crs")
+        transformer(source_crs, target_crs)  # fail on "no operation" before reading any data
     recipe = ReprojectRecipe(from_crs, to_crs, units="deg" if target_crs.is_geographic else "m",
                              allow_ballpark=allow_ballpark, show_operation=show_operation)
     run_points(kwargs, recipe)
