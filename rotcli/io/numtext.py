@@ -52,6 +52,10 @@ _NUM_RE = {
 }
 
 
+_MANY_RE = {dc: re.compile(b"(?:" + r.pattern + b"\n)*" + r.pattern, re.IGNORECASE)
+            for dc, r in _NUM_RE.items()}
+
+
 def parse_number(text: bytes | str, decimal_comma: bool = False) -> float:
     """Parse one number of the grammar above; ``ValueError`` if it is not one.
 
@@ -207,7 +211,21 @@ def parse_numbers(texts: Sequence[str | bytes], decimal_comma: bool = False) -> 
     buf = np.frombuffer(b"0" * PAD + data + b"0" * PAD, np.uint8)
     seps = np.flatnonzero(buf[PAD:PAD + len(data)] == (44 if decimal_comma else 46))
     values, ok = parse_spans(buf, starts, ends, seps)
-    for i in np.flatnonzero(~ok).tolist():
+    rest = np.flatnonzero(~ok)
+    if len(rest) > 64:
+        # many texts off the fast path (e.g. 17 significant digits, as repr writes):
+        # one grammar check over all of them, then numpy's correctly rounded conversion
+        chosen = [raws[i] for i in rest.tolist()]
+        joined = b"\n".join(chosen)
+        if _MANY_RE[decimal_comma].fullmatch(joined) is not None:
+            if decimal_comma:
+                chosen = [r.replace(b",", b".") for r in chosen]
+            got = np.array(chosen).astype(np.float64)
+            over = np.isinf(got) & (np.char.find(np.char.lower(np.array(chosen)), b"inf") < 0)
+            if not over.any():
+                values[rest] = got
+                return values
+    for i in rest.tolist():
         try:
             values[i] = parse_number(raws[i], decimal_comma)
         except ValueError:
