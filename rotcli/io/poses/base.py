@@ -82,6 +82,8 @@ def numbers(values, precision: int | None = None) -> list[str]:
     ['0.0', '2.5']
     """
     arr = np.asarray(values, dtype=np.float64).reshape(-1) + 0.0   # −0.0 + 0.0 is +0.0
+    if precision is None:
+        return list(map(repr, arr.tolist()))   # what format_numbers writes, without its matrix
     if precision is not None:
         # what '%.Nf' rounds to zero is written without its sign
         tiny = (arr < 0) & (arr > -(10.0 ** -precision))

@@ -29,6 +29,7 @@ POINTS2D lines are empty.
 from __future__ import annotations
 
 import os
+import re
 import struct
 
 import numpy as np
@@ -45,6 +46,7 @@ HEADER = ("# Image list with two lines of data per image:\n"
           "#   POINTS2D[] as (X, Y, POINT3D_ID)\n")
 _FIELDS = ("IMAGE_ID", "QW", "QX", "QY", "QZ", "TX", "TY", "TZ", "CAMERA_ID", "NAME")
 _NO_POINT = 2**64 - 1
+_SPACE = re.compile(r"\s")
 
 
 def detect(name: str, head: bytes) -> bool:
@@ -76,29 +78,20 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
     lines = text_lines(data, source)
     if lines and lines[-1] == "":
         lines.pop()
-    ids, cams, names, vals, where, points, before = [], [], [], [], [], [], []
+    rows, where, points, before = [], [], [], []
     pending: list[str] = []
     i = 0
     while i < len(lines):
         text = lines[i]
         stripped = text.strip()
-        if not stripped or stripped.startswith("#"):
+        if not stripped or stripped[0] == "#":
             pending.append(text)
             i += 1
             continue
         tokens = stripped.split()
-        if len(tokens) < 10:
-            raise DataError(f"an image line has {len(_FIELDS)} fields ({', '.join(_FIELDS)}), "
-                            f"this one has {len(tokens)}", source=source, line=i + 1)
-        if len(tokens) > 10:
-            raise DataError(f"text after NAME {tokens[9]!r}: COLMAP names cannot contain "
-                            "spaces (COLMAP would read only the first word)", source=source,
-                            line=i + 1)
-        ids.append(_int(tokens[0], "IMAGE_ID", source, i + 1))
-        vals.append([parse_float(t, source=source, line=i + 1, what=w)
-                     for t, w in zip(tokens[1:8], _FIELDS[1:8])])
-        cams.append(_int(tokens[8], "CAMERA_ID", source, i + 1))
-        names.append(tokens[9])
+        if len(tokens) != 10:
+            _bad_fields(tokens, source, i + 1)
+        rows.append(tokens)
         where.append(i + 1)
         if i + 1 >= len(lines):
             raise DataError(f"image {tokens[0]} has no POINTS2D line (truncated file?)",
@@ -107,10 +100,39 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
         before.append(pending)
         pending = []
         i += 2
+    ids, cams, names, arr = _columns(rows, where, source)
     meta = {"format": "colmap", "colmap_after": pending}
-    arr = np.array(vals, dtype=np.float64).reshape(-1, 7)
     return _poses(arr, ids, cams, names, where, {"colmap_points2d": points,
                                                   "colmap_before": before}, meta, source, options)
+
+
+def _bad_fields(tokens, source: str, line: int):
+    if len(tokens) < 10:
+        raise DataError(f"an image line has {len(_FIELDS)} fields ({', '.join(_FIELDS)}), "
+                        f"this one has {len(tokens)}", source=source, line=line)
+    raise DataError(f"text after NAME {tokens[9]!r}: COLMAP names cannot contain spaces "
+                    "(COLMAP would read only the first word)", source=source, line=line)
+
+
+def _columns(rows, where, source: str):
+    """IMAGE_ID, CAMERA_ID, NAME and the 7 pose numbers of the image lines, vectorised;
+    the first bad field is an error naming its line."""
+    from rotcli.io.numtext import parse_numbers
+
+    cols = list(zip(*rows)) if rows else [()] * 10
+    for j in (0, 8):
+        if not "".join(cols[j]).isdigit() or not all(cols[j]):
+            k = next(k for k, v in enumerate(cols[j]) if not v.isdigit())
+            _int(cols[j][k], _FIELDS[j], source, where[k])
+    flat = [t for j in range(1, 8) for t in cols[j]]
+    try:
+        arr = parse_numbers(flat).reshape(7, -1).T
+    except ValueError as err:
+        j, k = divmod(err.args[0], len(rows))
+        parse_float(flat[err.args[0]], source=source, line=where[k], what=_FIELDS[1 + j])
+        raise
+    return (np.array(cols[0], dtype=np.int64), list(cols[8]), list(cols[9]),
+            np.ascontiguousarray(arr, dtype=np.float64))
 
 
 def _poses(arr, ids, cams, names, where, extra, meta, source, options) -> Poses:
@@ -118,7 +140,7 @@ def _poses(arr, ids, cams, names, where, extra, meta, source, options) -> Poses:
 
     q, bad, why = check_quats(arr[:, :4], options)
     keep = drop_invalid(bad, why, where, source, options)
-    fields = {"image_id": np.array(ids, dtype=np.int64), "camera": _objects(cams),
+    fields = {"image_id": np.array(ids, dtype=np.int64), "camera": _objects([str(c) for c in cams]),
               "line": np.array(where if where is not None else np.arange(1, len(ids) + 1),
                                dtype=np.int64)}
     fields.update({k: _objects(v) for k, v in extra.items()})
@@ -201,13 +223,15 @@ def integer_ids(values, n: int) -> np.ndarray | None:
     """
     if values is None or len(values) != n:
         return None
-    out = []
-    for v in values:
-        text = str(v)
-        if not text.isdigit() or int(text) < 1 or int(text) >= 2**32:
+    arr = np.asarray(values)
+    if arr.dtype.kind not in "iu":
+        texts = [str(v) for v in values]
+        if not all(texts) or not "".join(texts).isdigit() or max(map(len, texts), default=0) > 10:
             return None
-        out.append(int(text))
-    return np.array(out, dtype=np.int64)
+        arr = np.array(texts, dtype=np.int64)
+    if len(arr) and (arr.min() < 1 or arr.max() >= 2**32):
+        return None
+    return arr.astype(np.int64)
 
 
 def _camera_ids(poses: Poses) -> np.ndarray:
@@ -229,9 +253,10 @@ def _image_ids(poses: Poses) -> np.ndarray:
 
 
 def _check_names(poses: Poses) -> None:
-    for name in poses.names:
-        if not name or any(ch.isspace() for ch in name):
-            raise DataError(f"COLMAP image names cannot be empty or contain spaces: {name!r}")
+    names = poses.names.tolist()
+    if names and (not min(map(len, names)) or _SPACE.search("".join(names))):
+        name = next(n for n in names if not n or _SPACE.search(n))
+        raise DataError(f"COLMAP image names cannot be empty or contain spaces: {name!r}")
 
 
 def _points_text(p) -> str:
