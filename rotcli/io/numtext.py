@@ -221,8 +221,9 @@ def parse_numbers(texts: Sequence[str | bytes], decimal_comma: bool = False) -> 
             if decimal_comma:
                 chosen = [r.replace(b",", b".") for r in chosen]
             got = np.array(chosen).astype(np.float64)
-            over = np.isinf(got) & (np.char.find(np.char.lower(np.array(chosen)), b"inf") < 0)
-            if not over.any():
+            over = [i for i in np.flatnonzero(np.isinf(got)).tolist()
+                    if b"inf" not in chosen[i].lower()]   # 1e400: out of range, an error
+            if not over:
                 values[rest] = got
                 return values
     for i in rest.tolist():
