@@ -60,7 +60,7 @@ from rotcli.errors import DataError, GimbalLockWarning, Problem, RenormalizedWar
 from rotcli.math.units import AngleUnit
 
 __all__ = ["Form", "Family", "FormOptions", "Problem", "Decoded", "Converted", "FORMS", "FAMILIES",
-           "ALL_FORMS", "MODIFIERS", "get_form", "form_names", "to_matrices", "from_matrices",
+           "ALL_FORMS", "MODIFIERS", "get_form", "form_names", "form_of_columns", "to_matrices", "from_matrices",
            "convert", "register"]
 
 #: Keywords a form may consume, and what each is for (used in "does nothing" messages).
@@ -204,6 +204,31 @@ def form_names(*, planar: bool = False) -> list[str]:
     """Names for help texts: the fixed forms, then ``FAMILY:ARG`` for families."""
     names = [n for n, f in FORMS.items() if planar or not f.planar]
     return names + [f"{fam.name}:{fam.selector}" for fam in FAMILIES.values()]
+
+
+def form_of_columns(names, *, scalar_last: bool = False):
+    """The form a header names, as ``convert`` reads it: ``(form, positions)`` for the
+    first fixed form whose header names all occur in ``names`` (case-insensitive),
+    positions in value order; None when no form's names are all there.
+
+    Euler sequences are not guessed (``a1,a2,a3`` does not say which sequence).
+
+    Examples
+    --------
+    >>> form, where = form_of_columns(["name", "X", "Y", "Z", "QW", "QX", "QY", "QZ"])
+    >>> form.name, where
+    ('quat', (4, 5, 6, 7))
+    >>> form_of_columns(["x", "y", "z"]) is None
+    True
+    """
+    lower = [str(n).strip().lower() for n in names]
+    for form in FORMS.values():
+        if form.planar:
+            continue
+        for header in form.header_sets(scalar_last):
+            if all(h in lower for h in header):
+                return form, tuple(lower.index(h) for h in header)
+    return None
 
 
 def to_matrices(form: Form | str, values, options: FormOptions = FormOptions(), *,

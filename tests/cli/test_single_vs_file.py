@@ -51,6 +51,14 @@ CASES = [
     ("euler:zxz", ["inf", "0", "0"], []),
     ("euler:ZXZ", ["10", "0", "20"], []),             # proper-Euler lock: a warning both ways
 ]
+# and, for every form of the registry (a new form is covered by adding it), a row of its
+# identity with its first number replaced by each of these
+REGISTRY = [n for n, f in forms.FORMS.items() if not f.planar] + ["euler:ZXZ", "euler:ros-rpy"]
+for _name in REGISTRY:
+    _identity = [repr(float(v)) for v in forms.get_form(_name).encode([[[1.0, 0, 0], [0, 1, 0],
+                                                                       [0, 0, 1]]])[0][0]]
+    for _bad in ("nan", "-inf", "1e308", "-1e300"):
+        CASES.append((_name, [_bad, *_identity[1:]], []))
 WHERE = re.compile(r"^rotcli: (error|warning): (--[a-z-]+|\S+:[0-9]+): ", re.M)
 
 

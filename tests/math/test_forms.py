@@ -56,6 +56,16 @@ def test_every_form_refuses_non_finite_rows_without_numpy_warnings(name):
     np.testing.assert_array_equal(decoded.matrices[1:], np.stack([np.eye(3)] * 2))
 
 
+@pytest.mark.parametrize("name", [n for n, f in forms.FORMS.items() if not f.planar])
+def test_the_header_tells_the_form(name):
+    form = forms.get_form(name)
+    for scalar_last in (False, True):
+        names = ["id", "X", "Y", *form.names(scalar_last)[::-1], "note"]
+        found, where = forms.form_of_columns([n.upper() for n in names], scalar_last=scalar_last)
+        assert found is form
+        assert [names[i] for i in where] == list(form.names(scalar_last))
+
+
 # ------------------------------------------------------------------ Euler angles
 ANGLES = [-180.0, -135.0, -90.0, -30.0, 0.0, 45.0, 90.0, 150.0, 180.0]
 
