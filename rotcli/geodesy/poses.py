@@ -94,11 +94,14 @@ def _to_ecef(rotation, center, world):
     raise ValueError(f"unknown world {kind!r}")
 
 
-def poses_to_crs(rotation, center, world: dict, crs):
+def poses_to_crs(rotation, center, world: dict, crs, *, allow_ballpark: bool = False,
+                 on_operation=None):
     """Rotations (N, 3, 3) and centres (N, 3) of a geocentric/topocentric world into ``crs``.
 
     Returns ``(rotation, center, invalid)``; ``invalid`` rows (PROJ could not
-    transform the centre) are NaN.
+    transform the centre) are NaN.  The centres are written, so their operation
+    must be the best PROJ knows (``allow_ballpark``, ``on_operation``: as for
+    :func:`rotcli.geodesy.crs.reproject`).
 
     Examples
     --------
@@ -116,12 +119,14 @@ def poses_to_crs(rotation, center, world: dict, crs):
     center = np.asarray(center, dtype=np.float64).reshape(-1, 3)
     target = parse_crs(crs, option="--crs")
     r_ecef, c_ecef, invalid, ecef = _to_ecef(rotation, center, world)
-    out, bad = reproject(c_ecef, ecef, target)
+    out, bad = reproject(c_ecef, ecef, target, allow_ballpark=allow_ballpark,
+                         on_operation=on_operation)
     invalid = invalid | bad
     if target.is_geocentric:
         return r_ecef, out, invalid
     geog = _on_datum(ecef, "GeographicCRS", _LLH_AXES, "geographic 3D")
-    llh, bad = reproject(c_ecef, ecef, geog)
+    # the same datum (a conversion): only for the frames of the rotations
+    llh, bad = reproject(c_ecef, ecef, geog, allow_ballpark=True)
     invalid = invalid | bad
     lon = np.where(invalid, 0.0, llh[:, 0])
     lat = np.where(invalid, 0.0, llh[:, 1])

@@ -54,6 +54,8 @@ def _write_gtx(path: Path) -> None:
 def proj_data(tmp_path):
     def make(with_grid: bool) -> Path:
         d = tmp_path / ("with_grid" if with_grid else "without_grid")
+        if d.exists():
+            return d
         d.mkdir()
         (d / "proj.db").symlink_to(_proj_db())
         if with_grid:
@@ -145,3 +147,25 @@ def test_show_operation_in_process_and_version_lines():
     assert f"pyproj {pyproj.__version__}" in lines
     assert any(ln.startswith(f"PROJ {pyproj.proj_version_str} (data ") for ln in lines)
     assert invoke("reproject", "--version").stdout == res.stdout
+
+
+def test_poses_written_in_a_compound_crs_need_the_grid(proj_data, tmp_path):
+    import json
+
+    # an OpenSfM camera 100 m above (9°E, 45°N, h 0): its centre is written in --crs
+    rec = [{"cameras": {}, "reference_lla": {"longitude": 9.0, "latitude": 45.0, "altitude": 0.0},
+            "shots": {"a.jpg": {"camera": "c", "rotation": [np.pi, 0, 0],
+                                "translation": [0, 0, 100.0]}}}]
+    path = tmp_path / "reconstruction.json"
+    path.write_text(json.dumps(rec))
+    args = ("poses", path, "--to", "pix4d", "--crs", "EPSG:32632+5773")
+    code, out, err = rotcli_in(proj_data(False), *args, tmp_path=tmp_path, stdin="")
+    assert code == 1 and "us_nga_egm96_15.tif" in err and "--allow-ballpark" in err, err
+    code, out, err = rotcli_in(proj_data(False), *args, "--allow-ballpark", tmp_path=tmp_path,
+                               stdin="")
+    assert code == 0 and "warning:" in err and "ballpark" in err, err
+    assert float(out.splitlines()[1].split()[3]) == pytest.approx(100.0, abs=1e-6)
+    code, out, err = rotcli_in(proj_data(True), *args, tmp_path=tmp_path, stdin="")
+    assert code == 0 and err == "", err
+    assert float(out.splitlines()[1].split()[3]) == pytest.approx(100.0 - undulation(9.0, 45.0),
+                                                                   abs=1e-3)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import click
 
 from rotcli.cli.batch import JobResult, Recipe, run_files
-from rotcli.cli.options import common_options, fan_out_options, precision_option
+from rotcli.cli.options import common_options, fan_out_options, operation_options, precision_option
 from rotcli.errors import DataError
 
 __all__ = ["poses", "convert_pose_file", "PosesRecipe"]
@@ -27,7 +27,8 @@ _FORMATS = ("colmap", "opensfm", "nerfstudio", "metashape", "pix4d", "bundler", 
 
 
 def convert_pose_file(source, output, *, to: str, from_: str | None = None, options=None,
-                      crs=None, similarity=None, inverse: bool = False) -> int:
+                      crs=None, similarity=None, inverse: bool = False,
+                      allow_ballpark: bool = False, on_operation=None) -> int:
     """Read one pose file, carry it into ``crs`` and through ``similarity``, write it.
 
     The whole per-file job of ``rotcli poses`` (library errors are raised as
@@ -46,9 +47,12 @@ def convert_pose_file(source, output, *, to: str, from_: str | None = None, opti
                             "local world: --crs needs a geocentric or topocentric one "
                             "(Metashape georeferenced, OpenSfM with reference_lla)",
                             source=_name(source))
+        from rotcli.cli.crsops import with_ballpark_hint
         from rotcli.geodesy.poses import poses_to_crs
 
-        r, c, invalid = poses_to_crs(poses.rotation, poses.center, world, crs)
+        r, c, invalid = with_ballpark_hint(lambda p: poses_to_crs(
+            p.rotation, p.center, world, crs, allow_ballpark=allow_ballpark,
+            on_operation=on_operation))(poses)
         poses = poses.replace(rotation=r, center=c, meta={**poses.meta, "world": None})
         if invalid.any():
             lines = poses.fields.get("line")
@@ -77,6 +81,8 @@ class PosesRecipe(Recipe):
     similarity: object = None
     inverse: bool = False
     options: dict | None = None
+    allow_ballpark: bool = False
+    show_operation: bool = False
     noun = ("camera", "cameras")
     processes = False
 
@@ -90,10 +96,15 @@ class PosesRecipe(Recipe):
                 skipped.append(message)
             report(message)
 
+        from rotcli.cli.crsops import OperationReporter
+
         options = rp.PoseOptions(report=relay, **(self.options or {}))
         n = convert_pose_file(source, "-" if output is None else output, to=self.to,
                               from_=self.from_, options=options, crs=self.crs,
-                              similarity=self.similarity, inverse=self.inverse)
+                              similarity=self.similarity, inverse=self.inverse,
+                              allow_ballpark=self.allow_ballpark,
+                              on_operation=OperationReporter(show=self.show_operation,
+                                                             report=report))
         return JobResult(source, output, rows=n, skipped=len(skipped))
 
 
@@ -131,10 +142,11 @@ def _name(path) -> str:
               help="Accept quaternions of any non-zero length and normalise them.")
 @click.option("--orthonormalize", is_flag=True,
               help="Replace matrices that are not orthonormal by the nearest rotation (SVD).")
+@operation_options
 @precision_option
 @common_options
 def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_invalid,
-          normalize, orthonormalize, precision, **kwargs):
+          normalize, orthonormalize, precision, allow_ballpark, show_operation, **kwargs):
     """Convert the camera poses of FILE... (or standard input) between formats.
 
     One internal pose per camera: the camera→world rotation in photogrammetric
@@ -164,4 +176,7 @@ def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_inv
     options = dict(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
                    orthonormalize=orthonormalize, pose=pose, camera_axes=camera_axes,
                    position=position)
-    run_files(kwargs, PosesRecipe(to, from_, crs, similarity, inverse, options))
+    if (allow_ballpark or show_operation) and crs is None:
+        raise click.UsageError("--allow-ballpark and --show-operation go with --crs")
+    run_files(kwargs, PosesRecipe(to, from_, crs, similarity, inverse, options,
+                                  allow_ballpark=allow_ballpark, show_operation=show_operation))
