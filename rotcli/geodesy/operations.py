@@ -181,9 +181,9 @@ def operation_for(from_crs, to_crs, lonlat=None) -> Operation | None:
 
     Examples
     --------
-    >>> op = operation_for("EPSG:4326", "EPSG:2056", [[7.44, 46.95]])
+    >>> op = operation_for("EPSG:4326", "EPSG:32633", [[15.0, 45.0]])
     >>> op.best, op.accuracy
-    (True, 1.0)
+    (True, 0.0)
     """
     from rotcli.geodesy.crs import parse_crs
 
