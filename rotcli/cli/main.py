@@ -19,6 +19,7 @@ import warnings
 import click
 
 from rotcli.cli.version import version_option
+from rotcli.cli.streams import EscapingWriter, finish_stdout, prepare_process, printable
 from rotcli.errors import DataError, RotcliWarning
 
 __all__ = ["cli", "main", "error_text"]
@@ -106,10 +107,10 @@ _NUMPY_FLOAT = (r"(invalid value|overflow|divide by zero|underflow) encountered"
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     if issubclass(category, RotcliWarning):
-        click.echo(f"rotcli: warning: {message}", err=True)
+        click.echo(f"rotcli: warning: {printable(str(message))}", err=True)
     else:   # another library's warning: not dressed up as one of rotcli's
-        click.echo(warnings.formatwarning(message, category, filename, lineno, line).rstrip(),
-                   err=True)
+        click.echo(printable(warnings.formatwarning(message, category, filename, lineno,
+                                                    line).rstrip(), keep="\t\n"), err=True)
 
 
 def _quiet_stdout() -> None:
@@ -125,14 +126,19 @@ def error_text(err: BaseException) -> str:
     """The one line after ``rotcli: error:`` for the errors that mean bad data (exit 1)."""
     if isinstance(err, OSError):
         where = f"{err.filename}: " if getattr(err, "filename", None) else ""
-        return f"{where}{err.strerror or err}"
+        return printable(f"{where}{err.strerror or err}")
     if isinstance(err, MemoryError):
         return "out of memory"
-    return str(err)
+    return printable(str(err))
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run rotcli; returns (and, from the console script, exits with) the exit code."""
+    """Run rotcli; returns (and, from the console script, exits with) the exit code.
+
+    Called in-process (tests, programs), Ctrl-C unwinds (the temporary ``-o``
+    file is removed) and gives 130; the command's own signal handling is
+    :mod:`rotcli.startup`.
+    """
     args = sys.argv[1:] if argv is None else list(argv)
     debug = os.environ.get("ROTCLI_DEBUG") == "1" or "--debug" in args
     with warnings.catch_warnings():   # restores the warning hooks on the way out
@@ -145,9 +151,9 @@ def main(argv: list[str] | None = None) -> int:
         except click.exceptions.Exit as err:
             return err.exit_code
         except click.ClickException as err:
-            err.show()
+            err.show(file=EscapingWriter(sys.stderr))
             return err.exit_code
-        except click.Abort:
+        except (click.Abort, KeyboardInterrupt):
             click.echo("rotcli: interrupted", err=True)
             return 130
         except _ClosedPipe:
@@ -161,5 +167,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point: the standard streams made safe first."""
+    prepare_process()
+    sys.exit(finish_stdout(main()))

@@ -17,13 +17,14 @@ from typing import Callable, Iterator
 import click
 
 from rotcli.cli.options import point_file_options_from
+from rotcli.cli.streams import printable
 
 __all__ = ["run_point_file", "report_to_stderr", "progress_bar"]
 
 
 def report_to_stderr(message: str) -> None:
     """Warnings and skipped rows: one line each on stderr, prefixed ``rotcli:``."""
-    click.echo(f"rotcli: {message}", err=True)
+    click.echo(f"rotcli: {printable(message)}", err=True)
 
 
 @contextlib.contextmanager
