@@ -19,7 +19,11 @@ stays as cheap as importing numpy.
 
 from __future__ import annotations
 
-import importlib
+from rotcli.startup import guard_cli_startup
+
+guard_cli_startup()   # first: Ctrl-C while rotcli (the command) starts is quiet
+
+import importlib  # noqa: E402
 
 from rotcli.errors import DataError, GimbalLockWarning, RenormalizedWarning, RotcliError, RotcliWarning
 from rotcli.math import *  # noqa: F401,F403  (the pure math API, see rotcli.math.__all__)

@@ -1,0 +1,108 @@
+"""The first thing ``import rotcli`` runs: how the ``rotcli`` command ends on a signal.
+
+When rotcli runs as the command (the console script or ``python -m rotcli``),
+SIGINT (Ctrl-C), SIGTERM and SIGHUP end it at once, from the first line of
+rotcli's own code on: the temporary ``-o`` files are removed (the callbacks
+given to :func:`at_signal_exit`), worker processes are killed, Ctrl-C prints
+``rotcli: interrupted``, and the exit status is 128 + N (130, 143, 129), as a
+shell reports a process killed by that signal.  No traceback, and no
+unwinding through library code that may swallow or garble an interrupt.
+
+A signal the command inherited as ignored (``nohup`` ignores SIGHUP, a
+shell's background job SIGINT) stays ignored.  A program that merely imports
+rotcli as a library is left alone: there Ctrl-C raises KeyboardInterrupt as
+usual, and the ``with`` blocks of :mod:`rotcli.io.atomic` clean up.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+from typing import Callable
+
+__all__ = ["guard_cli_startup", "running_as_command", "at_signal_exit", "signals_deferred",
+           "SIGNALS"]
+
+#: The signals that end the command like Ctrl-C.
+SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                if hasattr(signal, name))
+_CLEANUPS: list[Callable[[], None]] = []
+_held = 0                    # depth of signals_deferred() blocks
+_pending: list[int] = []     # a signal that arrived inside one
+
+
+def running_as_command() -> bool:
+    """Whether this interpreter runs the ``rotcli`` console script or ``python -m rotcli``.
+
+    Examples
+    --------
+    >>> running_as_command()   # under a test runner or in a program
+    False
+    """
+    argv0 = sys.argv[0] if sys.argv else ""
+    # ``python -m rotcli`` imports the package while argv[0] is still "-m"
+    return argv0 == "-m" or os.path.basename(argv0) in ("rotcli", "rotcli.exe")
+
+
+def at_signal_exit(cleanup: Callable[[], None]) -> None:
+    """Run ``cleanup()`` (it must be quick and may raise only OSError) when a signal
+    ends the command."""
+    _CLEANUPS.append(cleanup)
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Within the block, a signal that ends the command waits until the block is left
+    (so that a temporary file is never created or renamed behind the clean-up's back).
+
+    Python runs signal handlers in the main thread only, so this works for code that
+    runs there, whichever thread the kernel picked (numpy's BLAS threads, say).
+    """
+    global _held
+    _held += 1
+    try:
+        yield
+    finally:
+        _held -= 1
+        if not _held and _pending:
+            _exit_now(_pending[0], None)
+
+
+def _kill_workers() -> None:
+    mp = sys.modules.get("multiprocessing")
+    if mp is not None:
+        for child in mp.active_children():
+            child.kill()
+
+
+def _exit_now(signum, frame):
+    if _held:
+        _pending.append(signum)
+        return
+    for other in SIGNALS:   # a second Ctrl-C must not cut the clean-up short
+        signal.signal(other, signal.SIG_IGN)
+    for cleanup in [*_CLEANUPS, _kill_workers]:
+        try:
+            cleanup()
+        except OSError:
+            pass
+    if signum == signal.SIGINT:
+        try:
+            os.write(2, b"rotcli: interrupted\n")
+        except OSError:
+            pass
+    os._exit(128 + signum)
+
+
+def guard_cli_startup() -> None:
+    """Install the signal handlers when running as the command (see the module docstring)."""
+    if not running_as_command():
+        return
+    for signum in SIGNALS:
+        try:
+            if signal.getsignal(signum) is not signal.SIG_IGN:   # nohup, a background job
+                signal.signal(signum, _exit_now)
+        except (ValueError, OSError):
+            pass
