@@ -133,7 +133,9 @@ class FitReport:
         return ["id", "dx", "dy"] + ([] if self.planar else ["dz"]) + ["d", "outlier"]
 
     def residual_rows(self):
-        norms = np.linalg.norm(self.result.residuals, axis=1)
+        r = self.result.residuals   # |d| without overflow at any magnitude (1e160² is inf)
+        norms = np.hypot(np.hypot(r[:, 0], r[:, 1]), r[:, 2]) if r.shape[1] == 3 else \
+            np.hypot(r[:, 0], r[:, 1])
         for ident, res, n, flag in zip(self.ids, self.result.residuals, norms,
                                        self.stats.outliers):
             yield ident, res, float(n), bool(flag)
@@ -149,17 +151,28 @@ def _num(v, digits):
 
 def write_fit_outputs(report: FitReport, fmt, params_out, residuals_out) -> None:
     """Every output of one fit: ``-o``, ``--residuals`` and stdout in ``fmt``."""
-    from rotcli.io.params import Params, params_to_json, write_params
+    from rotcli.io import atomic_outputs, write_table
+    from rotcli.io.params import Params, params_to_json
 
     params = Params(report.similarity, report.extras())
-    if params_out is not None:
-        write_params(params_out, params, report.units)
-    if residuals_out is not None:
-        from rotcli.io import write_table
 
+    def residual_table(out) -> None:
         rows = [[ident, *res.tolist(), n, int(flag)]
                 for ident, res, n, flag in report.residual_rows()]
-        write_table(residuals_out, report.residual_names(), rows, precision=report.precision)
+        write_table(out, report.residual_names(), rows, precision=report.precision)
+
+    # -o and --residuals: both files appear, or neither (one commit for the two)
+    files = [] if params_out is None else [params_out]
+    if residuals_out not in (None, "-"):
+        files.append(residuals_out)
+    with atomic_outputs(*files) as handles:
+        sinks = dict(zip(files, handles))
+        if params_out is not None:
+            sinks[params_out].write(params_to_json(params, report.units).encode("utf-8"))
+        if residuals_out not in (None, "-"):
+            residual_table(sinks[residuals_out])
+    if residuals_out == "-":
+        residual_table("-")
     if fmt == "json":
         click.echo(params_to_json(params, report.units), nl=False)
         return

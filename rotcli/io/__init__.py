@@ -29,7 +29,7 @@ Examples
 b'2.0 3.0 4.0\\n'
 """
 
-from rotcli.io.atomic import atomic_output, check_not_input, open_output
+from rotcli.io.atomic import atomic_output, atomic_outputs, check_not_input, open_output
 from rotcli.io.engine import process_points, run_points
 from rotcli.io.layout import Layout
 from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, ColumnEdit,
@@ -56,6 +56,7 @@ __all__ = [
     "PointTable",
     "write_table",
     "atomic_output",
+    "atomic_outputs",
     "open_output",
     "check_not_input",
     "format_numbers",

@@ -223,7 +223,7 @@ def _shared_id(src, tgt, *, exclude, read_both):
 def _one_column(text: str | None, option: str):
     if text is None:
         return None
-    cols = parse_columns(text)
+    cols = parse_columns(text, option)
     if len(cols) != 1:
         raise click.BadParameter("give one column", param_hint=f"'{option}'")
     return cols[0]
