@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import signal
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -77,9 +76,6 @@ def _chunk_in_worker(data: bytes, first_line: int):
     return _FORKED.chunk(data, first_line)
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C is the parent's to handle: it removes the temporary -o file.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE):
@@ -226,13 +222,12 @@ class _Run:
                 and threading.active_count() == 1):
             # imported here: one-shot commands that load rotcli.io never pay for them
             import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
 
             if "fork" in multiprocessing.get_all_start_methods():
+                from rotcli.io.workers import fork_pool
+
                 _FORKED = self   # what the forked workers run (they inherit this process)
-                pool = ProcessPoolExecutor(max_workers=min(cores, 2),
-                                           mp_context=multiprocessing.get_context("fork"),
-                                           initializer=_ignore_sigint)
+                pool = fork_pool(min(cores, 2), self.name)   # started, or a DataError
                 return pool, lambda chunk, line: pool.submit(_chunk_in_worker, chunk, line), 4
         pool = ThreadPoolExecutor(max_workers=max(self.workers, 1))
         return pool, lambda chunk, line: pool.submit(self.chunk, chunk, line), 3
