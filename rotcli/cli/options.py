@@ -107,20 +107,22 @@ def format_option(*choices: str):
                         help="Output format (default: a table on a terminal, text when piped).")
 
 
-def parse_columns(text: str | tuple | None) -> tuple[str | int, ...] | None:
+def parse_columns(text: str | tuple | None, option: str = "-c") -> tuple[str | int, ...] | None:
     """``-c x,y,z`` or ``-c 2,3,4`` → names and 1-based indices (a tuple passes as is)."""
     if text is None or isinstance(text, tuple):
         return text
+    from rotcli.io.lines import column_number, is_column_index   # the one column rule
+
     out: list[str | int] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
             raise click.BadParameter(f"empty column name in {text!r}", param_hint="'-c'")
-        if part.isdigit():
-            index = int(part)
-            if index < 1:
-                raise click.BadParameter("column indices are 1-based", param_hint="'-c'")
-            out.append(index)
+        if is_column_index(part):
+            try:
+                out.append(column_number(part, option))
+            except DataError as err:
+                raise click.BadParameter(err.message, param_hint=f"'{option}'") from None
         else:
             out.append(part)
     return tuple(out)

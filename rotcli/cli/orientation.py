@@ -247,6 +247,12 @@ def orientation_from_options(kwargs: dict, *, extra=None):
         kwargs.pop(name, None)
     translation = kwargs.pop("translation", None)
     scale = kwargs.pop("scale", None)
+    for option, given_value in (("--translation", translation), ("--scale", scale)):
+        # click's float type accepts "nan" and "inf"
+        if given_value is not None and not np.all(np.isfinite(given_value)):
+            raise DataError("expected finite numbers, got "
+                            + " ".join(repr(float(v)) for v in np.atleast_1d(given_value)),
+                            source=option)
     if flag == "--params":
         from rotcli.io.params import read_params
 

@@ -42,7 +42,11 @@ from rotcli.errors import DataError
 from rotcli.io.numtext import is_number
 
 __all__ = ["split_line", "sniff_delimiter", "header_names", "resolve_columns", "is_comment",
-           "is_blank", "unquote", "column_number", "column_position", "Unterminated"]
+           "is_blank", "unquote", "column_number", "column_position", "is_column_index",
+           "Unterminated", "MAX_COLUMN"]
+
+#: Largest column number ``-c``/``--id`` take (a line of 64 MiB has fewer fields).
+MAX_COLUMN = 100_000_000
 
 _WS = re.compile(rb"[ \t]")
 _NON_WS = re.compile(rb"[^ \t]")
@@ -227,11 +231,27 @@ def column_number(column: str | int, option: str) -> str | int:
     >>> column_number(" 3", "--id"), column_number("E", "--id")
     (3, 'E')
     """
-    if isinstance(column, str) and column.strip().isdigit():
-        column = int(column)
-    if isinstance(column, int) and column < 1:
-        raise DataError(f"column number {column} must be 1 or more", source=option)
+    if isinstance(column, str) and is_column_index(column):
+        text = column.strip()
+        if len(text) > len(str(MAX_COLUMN)):   # int() of 5000 digits is itself an error
+            raise DataError(f"column number {text[:20]}… is too large (at most {MAX_COLUMN})",
+                            source=option)
+        column = int(text)
+    if isinstance(column, int) and not 1 <= column <= MAX_COLUMN:
+        raise DataError(f"column number {column} must be 1 to {MAX_COLUMN}", source=option)
     return column
+
+
+def is_column_index(text: str) -> bool:
+    """Whether ``-c``/``--id`` text is a 1-based index: ASCII digits only (``"²"`` is a name).
+
+    Examples
+    --------
+    >>> is_column_index(" 3"), is_column_index("x"), is_column_index("²")
+    (True, False, False)
+    """
+    text = text.strip()
+    return text.isascii() and text.isdigit()
 
 
 def column_position(column: str | int, names: Sequence[str], *, source: str,
@@ -299,7 +319,7 @@ def resolve_columns(
             shown = ", ".join(map(str, columns))
             raise DataError(f"{len(columns)} columns given ({shown}), expected {dims_text()}",
                             source="--columns")
-        by_name = any(isinstance(c, str) and not c.strip().isdigit() for c in columns)
+        by_name = any(isinstance(c, str) and not is_column_index(c) for c in columns)
         if by_name and header is False:
             raise DataError("column names need a header line (or give 1-based column numbers)",
                             source="--columns")

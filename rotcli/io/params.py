@@ -12,6 +12,11 @@ Conventions
   (``rmse_horizontal``, ``rmse_vertical``, ``sigma0``, ``redundancy``, ``std``,
   ``outlier_k``, ``outliers``), written by ``rotcli fit``, are read and
   ignored. Any other key is an error: a typo must not pass silently.
+- Strict JSON, bounded: at most :data:`MAX_BYTES` (1 MiB) and
+  :data:`MAX_DEPTH` levels of nesting (``--params /dev/zero`` fails at once);
+  a key given twice, ``NaN``/``Infinity``, numbers written as strings
+  (``"1.0"``), booleans where numbers belong and numbers too large for a
+  float (a 400-digit integer) are errors.
 
 Glossary
 --------
@@ -23,6 +28,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,12 +39,18 @@ from rotcli.math.forms import FORMS, FormOptions, from_matrices, to_matrices
 from rotcli.math.rotation import Rotation, Similarity
 from rotcli.math.units import AngleUnit
 
-__all__ = ["FORMAT_VERSION", "AGREEMENT_TOLERANCE", "Params", "read_params", "params_to_json",
-           "write_params"]
+__all__ = ["FORMAT_VERSION", "AGREEMENT_TOLERANCE", "MAX_BYTES", "MAX_DEPTH", "Params",
+           "read_params", "params_to_json", "write_params"]
 
 FORMAT_VERSION = 1
 #: Largest element difference between ``matrix`` and the matrix of ``opk`` etc.
 AGREEMENT_TOLERANCE = 1e-6
+#: Largest parameter file read (bytes); real ones are under 2 KB.
+MAX_BYTES = 1 << 20
+#: Deepest nesting of arrays and objects accepted (a parameter file needs 3).
+MAX_DEPTH = 16
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+_NOT_BRACKET = re.compile(r"[^\[\]{}]+")
 
 #: The forms written for people, by their key (from the form registry: ``params_key``).
 _FORM_KEYS = {f.params_key: f for f in FORMS.values() if f.params_key}
@@ -65,8 +77,22 @@ class Params:
 
     @classmethod
     def from_json(cls, text: str, *, source: str) -> "Params":
+        _check_depth(text, source)
+
+        def no_constant(name):
+            raise DataError(f"not valid JSON: {name} is not a number JSON has", source=source)
+
+        def one_each(pairs):
+            seen = {}
+            for key, value in pairs:
+                if key in seen:
+                    raise DataError(f"key {_short(key)} appears twice", source=source)
+                seen[key] = value
+            return seen
+
         try:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=one_each, parse_constant=no_constant,
+                              parse_int=_int)
         except json.JSONDecodeError as err:
             raise DataError(f"not valid JSON: {err.msg}", source=source, line=err.lineno) from None
         return cls.from_dict(data, source=source)
@@ -79,9 +105,9 @@ class Params:
         if unknown:
             raise DataError(f"unknown key {unknown[0]!r} (known: {', '.join(sorted(_KNOWN | _IGNORED))})",
                             source=source)
-        if data.get("rotcli") != FORMAT_VERSION or isinstance(data.get("rotcli"), bool):
+        if data.get("rotcli") != FORMAT_VERSION or not _is_number(data.get("rotcli")):
             raise DataError(f"'rotcli' must be {FORMAT_VERSION} (the format version), "
-                            f"got {data.get('rotcli')!r}", source=source)
+                            f"got {_short(data.get('rotcli'))}", source=source)
         if "matrix" not in data:
             raise DataError("'matrix' is missing (it is the authoritative rotation)", source=source)
         matrix = _numbers(data["matrix"], (3, 3), "matrix", source)
@@ -92,24 +118,62 @@ class Params:
             raise DataError(f"'scale' must be positive, got {float(scale)!r}", source=source)
         units = data.get("units", "deg")
         try:
+            if not isinstance(units, str):
+                raise ValueError(units)
             units = AngleUnit(units)
         except ValueError:
             raise DataError("'units' must be one of " + ", ".join(u.value for u in AngleUnit)
-                            + f", got {units!r}", source=source) from None
+                            + f", got {_short(units)}", source=source) from None
         _agree(rotation, data, units, source)
         extras = {k: data[k] for k in _IGNORED if k in data}
-        return cls(Similarity(rotation, translation, float(scale)), extras)
+        try:
+            return cls(Similarity(rotation, translation, float(scale)), extras)
+        except DataError as err:   # a scale whose inverse overflows
+            raise err.located(source=source) from None
+
+
+def _int(text: str):
+    """JSON integers: exact when small, else a float (inf when too large: refused later)."""
+    return int(text) if len(text) <= 20 else float(text)
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _check_depth(text: str, source: str) -> None:
+    """Refuse nesting deeper than MAX_DEPTH before the JSON parser recurses into it."""
+    depth = 0
+    for ch in _NOT_BRACKET.sub("", _STRING.sub("", text)):
+        depth += 1 if ch in "[{" else -1
+        if depth > MAX_DEPTH:
+            raise DataError(f"nested deeper than {MAX_DEPTH} levels: not a parameter file",
+                            source=source)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _fits(value, shape) -> bool:
+    if not shape:
+        return _is_number(value)
+    return (isinstance(value, list) and len(value) == shape[0]
+            and all(_fits(v, shape[1:]) for v in value))
 
 
 def _numbers(value, shape, key, source) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DataError(f"'{key}' must hold numbers, got {value!r}", source=source) from None
-    if arr.shape != shape:
-        raise DataError(f"'{key}': expected shape {shape}, got {arr.shape}", source=source)
+    """The value of ``key`` as a float array of ``shape``: JSON numbers only, all finite."""
+    if not _fits(value, shape):
+        what = {(): "a number", (3,): "a list of 3 numbers", (4,): "a list of 4 numbers",
+                (3, 3): "3 lists of 3 numbers"}.get(shape, f"numbers of shape {shape}")
+        raise DataError(f"'{key}' must be {what} (not strings or booleans), got {_short(value)}",
+                        source=source)
+    arr = np.array(value, dtype=np.float64)
     if not np.all(np.isfinite(arr)):
-        raise DataError(f"'{key}' holds a non-finite number", source=source)
+        raise DataError(f"'{key}' holds a number that is not finite (or too large for a float)",
+                        source=source)
     return arr
 
 
@@ -136,9 +200,14 @@ def read_params(path: str | Path) -> Params:
     """
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)   # bounded: /dev/zero or a huge file fail at once
     except OSError as err:
         raise DataError(f"cannot read parameter file: {err.strerror}", source=source) from None
+    if len(raw) > MAX_BYTES:
+        raise DataError(f"larger than {MAX_BYTES >> 20} MiB: not a parameter file", source=source)
+    try:
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise DataError("parameter file is not UTF-8 text", source=source) from None
     return Params.from_json(text, source=source)
@@ -165,8 +234,9 @@ def params_to_json(params: Params, units: AngleUnit | str = AngleUnit.DEG, *,
     if extras:
         data.update(extras)
     for key, value in data.items():
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ValueError(f"{key} is not finite")
+        if not all(math.isfinite(v) for v in np.ravel(value) if _is_number(v)):
+            # JSON has no NaN; rotcli's own reader would refuse the file
+            raise DataError(f"'{key}' is not finite: no parameter file is written")
     # One key per line, each value compact: a 3×3 matrix reads as three rows.
     lines = [f"  {json.dumps(key)}: {_compact(value)}" for key, value in data.items()]
     return "{\n" + ",\n".join(lines) + "\n}\n"

@@ -44,10 +44,15 @@ class Similarity:
         t = np.asarray(self.translation, dtype=np.float64)
         if t.shape != (3,):
             raise ValueError(f"translation: expected shape (3,), got shape {t.shape}")
+        if not np.all(np.isfinite(t)):
+            raise DataError("translation must be finite numbers, got "
+                            + " ".join(repr(float(v)) for v in t))
         object.__setattr__(self, "translation", t)
         s = float(self.scale)
         if not np.isfinite(s) or s <= 0:
             raise DataError(f"scale must be a positive number, got {self.scale!r}")
+        if not np.isfinite(1.0 / s):   # the inverse x = Rᵀ·(X − T)/s would be inf
+            raise DataError(f"scale {s!r} is too small: its inverse 1/s overflows")
         object.__setattr__(self, "scale", s)
 
     def check_dim(self, dim: int, names=()) -> None:
