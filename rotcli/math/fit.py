@@ -36,6 +36,11 @@ Conventions
   from its origin (UTM to UTM), T = x̄_target − s·R·x̄_source inherits R's
   rounding times that lever arm (~1e-6 m at 4e6 from float64 input rounding
   alone); the mapping T + s·R·x stays exact to the rounding of the inputs.
+  Each centred cloud is then divided by a power of two near its largest
+  coordinate (exact), so that no second moment overflows or underflows:
+  coordinates of 1e160 or 1e-160 fit like those of 1, and every number
+  reported is finite and scale-equivariant (T, residuals and rmse scale with
+  the data, R and s do not).
   Everything is vectorised over the points; memory is a few (N, 3) float64
   arrays (peak ≈ 1.5× the two inputs).
 
@@ -262,6 +267,12 @@ def fit_similarity(source, target, *, weights=None, with_scale=True) -> Similari
 
     mu_x, xc = weighted_centre(x, p)
     mu_X, Xc = weighted_centre(X, p)
+    # Scale each centred cloud to unit size: second moments of coordinates
+    # near 1e160 (or 1e-160) would overflow (underflow); R, s and the checks
+    # are then the same at every magnitude (scale-equivariant).
+    kx, kX = _unit_scale(xc), _unit_scale(Xc)
+    xc /= kx
+    Xc /= kX
 
     # Weighted second moments: 3x3 matrices, one BLAS product each.
     if p is None:
@@ -277,8 +288,8 @@ def fit_similarity(source, target, *, weights=None, with_scale=True) -> Similari
         cov_X = Xw.T @ Xc
         del Xw
 
-    var_x = _check_spread(cov_x, mu_x, "source")
-    _check_spread(cov_X, mu_X, "target")
+    var_x = _check_spread(cov_x, mu_x / kx, "source")
+    _check_spread(cov_X, mu_X / kX, "target")
 
     u, d, vt = np.linalg.svd(sigma)
     if not d[1] > RANK_RTOL**2 * d[0]:
@@ -293,18 +304,20 @@ def fit_similarity(source, target, *, weights=None, with_scale=True) -> Similari
     if np.linalg.det(u) * np.linalg.det(vt) < 0:
         corr[2] = -1.0
     R = (u * corr) @ vt
-    s = float(d @ corr / var_x) if with_scale else 1.0
+    # s of the unit clouds, times the ratio of the two size factors
+    s = float(d @ corr / var_x) * (kX / kx) if with_scale else 1.0
     T = mu_X - s * (R @ mu_x)
 
     # d = X − (T + s·R·x) = (X − X̄) − s·R·(x − x̄): exact algebra, and it
-    # keeps the large centroid out of the subtraction.
+    # keeps the large centroid out of the subtraction.  In target units / kX:
     resid = xc @ R.T
-    resid *= -s
+    resid *= -s * kx / kX
     resid += Xc
     del xc, Xc
     sq = np.einsum("ij,ij->i", resid, resid)
-    rmse = float(np.sqrt(sq.mean()))
-    max_res = float(np.sqrt(sq.max()))
+    rmse = float(np.sqrt(sq.mean())) * kX
+    max_res = float(np.sqrt(sq.max())) * kX
+    resid *= kX
 
     for a in (R, T, resid):
         a.setflags(write=False)
@@ -404,6 +417,15 @@ def weighted_centre(a: np.ndarray, p: np.ndarray | None) -> tuple[np.ndarray, np
     fix = p @ c
     c -= fix
     return mu + fix, c
+
+
+def _unit_scale(c: np.ndarray) -> float:
+    """A power of two near the largest |coordinate| of a centred cloud (1 for an
+    all-zero one): dividing by it is exact and brings the cloud to unit size."""
+    big = float(np.max(np.abs(c)))
+    if big == 0.0 or not np.isfinite(big):
+        return 1.0
+    return float(np.ldexp(1.0, int(np.frexp(big)[1])))
 
 
 def _check_spread(cov: np.ndarray, mu: np.ndarray, name: str) -> float:
