@@ -161,6 +161,28 @@ def similarity_statistics(source, residuals, matrix, scale, *, weights=None, wit
     """
     x = np.asarray(source, dtype=np.float64)
     d = np.asarray(residuals, dtype=np.float64)
+    # Work at unit size (powers of two, exact): sums of squares of coordinates
+    # near 1e160 would overflow.  Source units / kx, target units / kX.
+    kx, kX = _unit(x - x.mean(axis=0)), _unit(d)
+    st = _similarity_statistics(x / kx, d / kX, matrix, scale * kx / kX, weights, with_scale,
+                                outlier_k)
+    factors = np.array([kX] * 3 + [1.0] * 3 + ([kX / kx] if with_scale else []))
+    with np.errstate(over="ignore"):   # a variance of (1e157 m)² is not a float: inf
+        cov = st.covariance * np.outer(factors, factors)
+    return FitStatistics(st.redundancy, None if st.sigma0 is None else st.sigma0 * kX,
+                         st.names, st.std * factors, cov,
+                         st.rmse_horizontal * kX, st.rmse_vertical * kX, st.outlier_k,
+                         st.outliers)
+
+
+def _unit(a: np.ndarray) -> float:
+    big = float(np.max(np.abs(a))) if a.size else 0.0
+    if big == 0.0 or not np.isfinite(big):
+        return 1.0
+    return float(np.ldexp(1.0, int(np.frexp(big)[1])))
+
+
+def _similarity_statistics(x, d, matrix, scale, weights, with_scale, outlier_k):
     R = np.asarray(matrix, dtype=np.float64)
     n = len(x)
     w = _raw_weights(weights, n)

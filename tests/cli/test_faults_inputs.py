@@ -45,7 +45,7 @@ def _one_error(capsys, *args, code=1):
     ('{"rotcli": 1, "matrix": %s, "scale": true}', "'scale' must be a number"),
     ('{"rotcli": 1, "matrix": %s, "translation": [0, false, 0]}', "'translation' must be"),
     ('{"rotcli": "1", "matrix": %s}', "'rotcli' must be 1"),
-    ('{"rotcli": 1, "matrix": %s, "units": ["deg"]}', "'units' must be deg"),
+    ('{"rotcli": 1, "matrix": %s, "units": ["deg"]}', "'units' must be one of deg"),
     ('{"rotcli": 1, "matrix": %s, "scale": NaN}', "NaN is not a number JSON has"),
     ('{"rotcli": 1, "matrix": %s, "scale": 1e-320}', "its inverse 1/s overflows"),
     ('{"rotcli": 1, "matrix": %s, "scale": ' + "9" * 400 + "}", "not finite .or too large"),
@@ -70,7 +70,7 @@ def test_deeply_nested_parameter_file(tmp_path, capsys):
     # brackets inside strings are text, not nesting
     path = _params(tmp_path, '{"rotcli": 1, "matrix": %s, "units": "%s"}'
                    % (json.dumps(IDENTITY), "[" * 100), "q.json")
-    assert "'units' must be deg" in _one_error(capsys, "matrix", "--params", path)
+    assert "'units' must be one of deg" in _one_error(capsys, "matrix", "--params", path)
 
 
 def test_parameter_file_size_limit(tmp_path, capsys):
@@ -244,6 +244,15 @@ def test_fit_is_scale_equivariant(k):
     assert big.rmse / k == pytest.approx(base.rmse, rel=1e-9)
     assert big.max_residual / k == pytest.approx(base.max_residual, rel=1e-9)
     assert np.isfinite(big.residuals).all() and big.rmse > 0
+    # and the statistics of the fit: σ₀, T's std scale with the data; angles and s do not
+    from rotcli.math.fitstats import similarity_statistics
+
+    st0 = similarity_statistics(x, base.residuals, base.matrix, base.scale)
+    st = similarity_statistics(x * k, big.residuals, big.matrix, big.scale)
+    assert st.sigma0 / k == pytest.approx(st0.sigma0, rel=1e-9)
+    np.testing.assert_allclose(st.std[:3] / k, st0.std[:3], rtol=1e-8)
+    np.testing.assert_allclose(st.std[3:], st0.std[3:], rtol=1e-8)
+    assert st.rmse_vertical / k == pytest.approx(st0.rmse_vertical, rel=1e-9)
 
 
 def test_fit_cli_at_1e160(tmp_path, capsys):
