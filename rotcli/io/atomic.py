@@ -127,11 +127,8 @@ class _Named:
         except OSError as err:
             raise _write_error(err, self.name) from None
 
-    def fileno(self) -> int:
-        return self._fh.fileno()
-
-    def writable(self) -> bool:
-        return True
+    def __getattr__(self, name):   # seek, tell, seekable, … (laspy seeks in what it writes)
+        return getattr(self._fh, name)
 
 
 def _write_error(err: OSError, target: str) -> DataError:
@@ -313,6 +310,9 @@ class _Stdout:
             raise
         except OSError as err:
             raise _write_error(err, "<stdout>") from None
+
+    def __getattr__(self, name):
+        return getattr(self._fh, name)
 
 
 @contextlib.contextmanager
