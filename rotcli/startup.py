@@ -3,7 +3,7 @@
 When rotcli runs as the command (the console script or ``python -m rotcli``),
 SIGINT (Ctrl-C), SIGTERM and SIGHUP end it at once, from the first line of
 rotcli's own code on: the temporary ``-o`` files are removed (the callbacks
-given to :func:`at_signal_exit`), worker processes are killed, Ctrl-C prints
+given to :func:`at_signal_exit`), worker processes are stopped, Ctrl-C prints
 ``rotcli: interrupted``, and the exit status is 128 + N (130, 143, 129), as a
 shell reports a process killed by that signal.  No traceback, and no
 unwinding through library code that may swallow or garble an interrupt.
@@ -23,7 +23,7 @@ import sys
 from typing import Callable
 
 __all__ = ["guard_cli_startup", "running_as_command", "at_signal_exit", "signals_deferred",
-           "SIGNALS"]
+           "signals_raise", "SIGNALS"]
 
 #: The signals that end the command like Ctrl-C.
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -70,11 +70,36 @@ def signals_deferred():
             _exit_now(_pending[0], None)
 
 
-def _kill_workers() -> None:
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def signals_raise():
+    """Within the block, the signals raise KeyboardInterrupt instead of ending the command
+    at once: for code that must wind down cooperatively (the ``-j`` job pool waits for
+    its workers to remove their files).  A no-op outside the main thread."""
+    saved = {}
+    try:
+        for signum in SIGNALS:
+            if signal.getsignal(signum) is _exit_now:
+                saved[signum] = signal.signal(signum, _raise_interrupt)
+    except ValueError:   # not the main thread
+        pass
+    try:
+        yield
+    finally:
+        for signum, handler in saved.items():
+            signal.signal(signum, handler)
+
+
+def _stop_workers() -> None:
+    """SIGTERM to the worker processes: forked chunk workers die at once, job workers
+    (``-j``) remove their own temporary files first (they inherit this handler)."""
     mp = sys.modules.get("multiprocessing")
     if mp is not None:
         for child in mp.active_children():
-            child.kill()
+            child.terminate()
 
 
 def _exit_now(signum, frame):
@@ -83,7 +108,7 @@ def _exit_now(signum, frame):
         return
     for other in SIGNALS:   # a second Ctrl-C must not cut the clean-up short
         signal.signal(other, signal.SIG_IGN)
-    for cleanup in [*_CLEANUPS, _kill_workers]:
+    for cleanup in [*_CLEANUPS, _stop_workers]:
         try:
             cleanup()
         except OSError:

@@ -365,8 +365,11 @@ def _run_local(recipe, spec, pairs, workers):
         # imported once in the server (which ignores Ctrl-C), not in every worker: quick
         # workers, and no Ctrl-C traceback from a worker caught importing
         context.set_forkserver_preload(["rotcli.cli.batch", "rotcli.io"])
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                             initializer=_worker_start) as pool:
+    from rotcli.startup import signals_raise
+
+    # Ctrl-C / SIGTERM raise here: the pool waits for its workers to remove their files
+    with signals_raise(), ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                              initializer=_worker_start) as pool:
         futures = {pool.submit(job_in_worker, recipe, spec, src, dst): (src, dst)
                    for src, dst in pairs}
         try:
