@@ -163,3 +163,19 @@ def test_poses_and_points3d_move_together(tmp_path, capsys):
         return np.array(out)
 
     np.testing.assert_allclose(pixels(geo_images, geo_points), pixels(src, pts), atol=1e-9)
+
+
+def test_csv_options(tmp_path, capsys):
+    src = _write(tmp_path, "poses.csv", "name,x,y,z,omega,phi,kappa\nn.jpg,1,2,3,0,0,0\n")
+    code, out, err = run(capsys, "poses", src, "--to", "colmap")
+    assert code == 0, err
+    assert out.splitlines()[3] == "1 0.0 1.0 0.0 0.0 -1.0 2.0 3.0 1 n.jpg"
+    code, out, err = run(capsys, "poses", src, "--to", "csv", "--rotation", "quat", "--pose",
+                         "w2c", "--camera-axes", "cv", "--position", "translation")
+    assert code == 0, err
+    assert out.splitlines() == ["name,x,y,z,q0,q1,q2,q3", "n.jpg,-1.0,2.0,3.0,0.0,1.0,0.0,0.0"]
+    colmap = _write(tmp_path, "images.txt", COLMAP)
+    code, _, err = run(capsys, "poses", colmap, "--to", "pix4d", "--pose", "w2c")
+    assert code == 2 and "--pose describes a CSV of poses" in err
+    code, _, err = run(capsys, "poses", src, "--to", "csv", "--rotation", "nope")
+    assert code == 2 and "unknown rotation form" in err

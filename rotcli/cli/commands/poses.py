@@ -108,6 +108,17 @@ class PosesRecipe(Recipe):
         return JobResult(source, output, rows=n, skipped=len(skipped))
 
 
+def _delimiter(value: str) -> str:
+    from rotcli.io import check_delimiter
+
+    value = {"tab": "\t", "\\t": "\t", "space": " "}.get(value, value)
+    try:
+        return check_delimiter(value)
+    except DataError:
+        raise click.BadParameter(f"{value!r} is not a usable delimiter",
+                                 param_hint="'-d'") from None
+
+
 def _name(path) -> str:
     return "<stdin>" if path in (None, "-") else str(path)
 
@@ -125,16 +136,23 @@ def _name(path) -> str:
 @click.option("--params", type=click.Path(dir_okay=False), default=None, metavar="FILE",
               help="Apply the similarity of a parameter file: R' = R_s·R, C' = T + s·R_s·C.")
 @click.option("--inverse", is_flag=True, help="Apply the inverse of --params.")
-@click.option("--pose", type=click.Choice(["c2w", "w2c"]), default="c2w", show_default=True,
-              help="CSV: the rotation is camera→world or world→camera.")
-@click.option("--camera-axes", type=click.Choice(["photo", "cv"]), default="photo",
-              show_default=True,
-              help="CSV: camera axes photo (x right, y up, z back) or cv (x right, y down, "
-                   "z forward).")
-@click.option("--position", type=click.Choice(["center", "translation"]), default="center",
-              show_default=True,
-              help="CSV: the position columns hold the camera centre C or the translation t "
-                   "of x = R·X + t (with c2w, the translation is the centre).")
+@click.option("--pose", type=click.Choice(["c2w", "w2c"]), default=None,
+              help="CSV: the rotation is camera→world (c2w, the default) or world→camera.")
+@click.option("--camera-axes", type=click.Choice(["photo", "cv"]), default=None,
+              help="CSV: camera axes photo (x right, y up, z back; the default) or cv (x right, "
+                   "y down, z forward).")
+@click.option("--position", type=click.Choice(["center", "translation"]), default=None,
+              help="CSV: the position columns hold the camera centre C (the default) or the "
+                   "translation t of x = R·X + t (with c2w, the translation is the centre).")
+@click.option("--rotation", "rotation_form", default=None, metavar="FORM",
+              help="CSV: the rotation form of the columns (opk, quat, axis-angle, matrix, "
+                   "rotvec, euler:SEQ) of the CSV written (default opk), or of the CSV read "
+                   "when another format is written (default: told from the header).")
+@click.option("--units", type=click.Choice(["deg", "rad", "gon", "arcsec", "mgon"]),
+              default=None, help="CSV: unit of the angles (default: the form's, degrees; "
+                                 "radians for rotvec).")
+@click.option("-d", "--delimiter", default=None,
+              help="CSV: field delimiter (read: default sniffed; written: ',').")
 @click.option("--skip-invalid", is_flag=True,
               help="Drop cameras that cannot be read (each reported on stderr) instead of "
                    "stopping.")
@@ -145,8 +163,9 @@ def _name(path) -> str:
 @operation_options
 @precision_option
 @common_options
-def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_invalid,
-          normalize, orthonormalize, precision, allow_ballpark, show_operation, **kwargs):
+def poses(to, from_, crs, params, inverse, pose, camera_axes, position, rotation_form, units,
+          delimiter, skip_invalid, normalize, orthonormalize, precision, allow_ballpark,
+          show_operation, **kwargs):
     """Convert the camera poses of FILE... (or standard input) between formats.
 
     One internal pose per camera: the camera→world rotation in photogrammetric
@@ -154,7 +173,10 @@ def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_inv
     NVM store world→camera in computer-vision axes (x right, y down, z
     forward): R_COLMAP = D·R_ΩΦΚᵀ with D = diag(1, −1, −1); nerfstudio's 3×3
     block is R_ΩΦΚ.  Formats: colmap, opensfm, nerfstudio, metashape, pix4d,
-    bundler, nvm, csv.  Local worlds are kept as they are.  Several files go
+    bundler, nvm, csv.  Local worlds are kept as they are.  The CSV options
+    (--pose, --camera-axes, --position, --rotation, --units, -d) describe
+    the CSV written with --to csv, else the CSV read; a CSV read while a CSV
+    is written is c2w, photo, center.  Several files go
     to --out-dir (-o COLMAP name rules do not apply there: give --to).
     """
     import rotcli.io.poses as rp
@@ -168,14 +190,34 @@ def poses(to, from_, crs, params, inverse, pose, camera_axes, position, skip_inv
         to = rp.output_format(output or "-")
         if to is None:
             raise click.UsageError("give --to FORMAT (the -o name does not tell it)")
+    csv_given = [flag for flag, value in (("--pose", pose), ("--camera-axes", camera_axes),
+                                          ("--position", position), ("--rotation", rotation_form),
+                                          ("--units", units), ("--delimiter", delimiter))
+                 if value is not None]
+    files = kwargs.get("files") or ()
+    if csv_given and "csv" not in (to, from_) and not (
+            files and all(rp.detect_format(str(f)) == "csv" for f in files)):
+        raise click.UsageError(f"{csv_given[0]} describes a CSV of poses; it does nothing "
+                               "without --from csv or --to csv")
+    if rotation_form is not None:
+        from rotcli.math.forms import get_form
+
+        try:
+            get_form(rotation_form)
+        except ValueError as err:
+            raise click.BadParameter(str(err), param_hint="'--rotation'") from None
     similarity = None
     if params is not None:
         from rotcli.io.params import read_params
 
         similarity = read_params(params).similarity
     options = dict(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
-                   orthonormalize=orthonormalize, pose=pose, camera_axes=camera_axes,
-                   position=position)
+                   orthonormalize=orthonormalize, pose=pose or "c2w",
+                   camera_axes=camera_axes or "photo", position=position or "center",
+                   rotation_form=rotation_form if to == "csv" else None,
+                   read_form=rotation_form if to != "csv" else None, units=units,
+                   read_as=("c2w", "photo", "center") if to == "csv" else None,
+                   delimiter=None if delimiter is None else _delimiter(delimiter))
     if (allow_ballpark or show_operation) and crs is None:
         raise click.UsageError("--allow-ballpark and --show-operation go with --crs")
     run_files(kwargs, PosesRecipe(to, from_, crs, similarity, inverse, options,

@@ -51,7 +51,7 @@ from __future__ import annotations
 import os
 
 from rotcli.errors import DataError
-from rotcli.io.poses import bundler, colmap, metashape, nerfstudio, nvm, opensfm, opk_text
+from rotcli.io.poses import bundler, colmap, csv, metashape, nerfstudio, nvm, opensfm, opk_text
 from rotcli.io.poses.base import PoseFormat, PoseOptions
 
 __all__ = ["FORMATS", "POSE_FORMATS", "PoseFormat", "PoseOptions", "register", "detect_format", "read_poses",
@@ -70,7 +70,7 @@ def register(fmt: PoseFormat) -> None:
 
 
 for _fmt in (colmap.FORMAT, opensfm.FORMAT, nerfstudio.FORMAT, metashape.FORMAT, opk_text.PIX4D,
-             bundler.FORMAT, nvm.FORMAT):
+             bundler.FORMAT, nvm.FORMAT, csv.FORMAT):
     register(_fmt)
 
 

@@ -35,8 +35,8 @@ __all__ = ["PoseFormat", "PoseOptions", "numbers", "number_columns", "parse_floa
 class PoseOptions:
     """How pose files are read and written.
 
-    ``pose``, ``camera_axes``, ``position``, ``columns``, ``rotation_form``
-    and ``delimiter`` describe a CSV of poses (``csv`` format) only.
+    ``pose``, ``camera_axes``, ``position``, ``rotation_form``, ``read_form``,
+    ``units`` and ``delimiter`` describe a CSV of poses (``csv`` format) only.
     ``output_name`` lets a writer choose a variant from the file name
     (COLMAP: ``images.bin`` is the binary model).
     """
@@ -50,9 +50,10 @@ class PoseOptions:
     pose: str = "c2w"
     camera_axes: str = "photo"
     position: str = "center"
-    columns: tuple | None = None
-    rotation_form: str | None = None
-    units: str = "deg"
+    rotation_form: str | None = None      # the form written (csv: default opk)
+    read_form: str | None = None          # the form read (csv: default told from the header)
+    read_as: tuple | None = None          # (pose, camera_axes, position) of a CSV read, if not these
+    units: str | None = None              # None: the form's own unit (deg; rad for rotvec)
     delimiter: str | None = None
 
 
