@@ -212,6 +212,7 @@ def poses(to, from_, crs, params, inverse, pose, camera_axes, position, rotation
 
         similarity = read_params(params).similarity
     options = dict(precision=precision, skip_invalid=skip_invalid, normalize=normalize,
+                   cli_names=True,
                    orthonormalize=orthonormalize, pose=pose or "c2w",
                    camera_axes=camera_axes or "photo", position=position or "center",
                    rotation_form=rotation_form if to == "csv" else None,

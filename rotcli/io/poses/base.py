@@ -28,7 +28,7 @@ from rotcli.errors import DataError
 from rotcli.io.numtext import format_numbers
 
 __all__ = ["PoseFormat", "PoseOptions", "numbers", "number_columns", "parse_float",
-           "drop_invalid", "check_quats", "check_matrices", "text_lines"]
+           "drop_invalid", "decode_rotations", "text_lines"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,7 @@ class PoseOptions:
     orthonormalize: bool = False
     report: Callable[[str], None] = field(default=lambda message: None, compare=False)
     output_name: str | None = None
+    cli_names: bool = False               # problems name --normalize (CLI), not normalize=True
     pose: str = "c2w"
     camera_axes: str = "photo"
     position: str = "center"
@@ -152,32 +153,25 @@ def drop_invalid(bad: np.ndarray, messages: Callable[[int], str], lines, source:
     return ~bad
 
 
-def check_quats(q: np.ndarray, options: PoseOptions):
-    """``(unit quaternions, bad mask, describe(i))`` for quaternions (N, 4) read in."""
-    from rotcli.math.quaternion import describe_quat_problem, quat_norm_problems
+def decode_rotations(form: str, values, source: str, lines, options: PoseOptions,
+                     what: str = "") -> tuple[np.ndarray, np.ndarray]:
+    """Rotations read in, through the one validator of the rotation-form registry.
 
-    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
-    norm = np.linalg.norm(q, axis=-1)
-    bad = quat_norm_problems(q, normalize=options.normalize)
-    safe = np.where(bad[:, None], [1.0, 0.0, 0.0, 0.0], q)
-    unit = safe / np.where(bad, 1.0, norm)[:, None]
-    return unit, bad, lambda i: describe_quat_problem(float(norm[i])).text(cli=True)
+    ``values`` (N, width) of ``form`` (``quat``: q0 first; ``matrix``: row-major)
+    → ``(matrices (N, 3, 3), keep mask)``: a bad row raises (``file:line``) or,
+    with ``skip_invalid``, is reported and dropped; renormalised quaternions are
+    warned about once per file.  ``what`` prefixes the messages.
+    """
+    from rotcli.math.forms import FormOptions, get_form
 
-
-def check_matrices(m: np.ndarray, options: PoseOptions):
-    """``(rotations, bad mask, describe(i))`` for matrices (N, 3, 3) read in
-    (``orthonormalize``: the nearest rotations, only singular ones bad)."""
-    from rotcli.math.matrix import describe_matrix_problem, matrix_problems, nearest_rotation
-
-    m = np.asarray(m, dtype=np.float64).reshape(-1, 3, 3)
-    if options.orthonormalize:
-        finite = np.all(np.isfinite(m), axis=(1, 2))
-        safe = np.where(finite[:, None, None], m, np.eye(3))
-        u, s, vt = np.linalg.svd(safe)
-        bad = ~finite | (s[:, -1] <= 1e-12 * np.maximum(s[:, 0], np.finfo(float).tiny))
-        fixed = nearest_rotation(np.where(bad[:, None, None], np.eye(3), safe))
-        return fixed, bad, lambda i: ("matrix is singular: no nearest rotation" if finite[i]
-                                      else "matrix has a non-finite element")
-    bad = matrix_problems(m)
-    return np.where(bad[:, None, None], np.eye(3), m), bad, \
-        lambda i: describe_matrix_problem(m[i]).text(cli=True)
+    decoded = get_form(form).decode(np.asarray(values, dtype=np.float64),
+                                    FormOptions(normalize=options.normalize,
+                                                orthonormalize=options.orthonormalize))
+    keep = drop_invalid(decoded.invalid,
+                        lambda i: what + decoded.problem(i).text(cli=options.cli_names),
+                        lines, source, options)
+    for mask, text, _category in decoded.warnings:
+        n = int(np.count_nonzero(mask & keep))
+        if n:
+            options.report(f"warning: {source}: {what}{text} ({n} camera{'s' if n > 1 else ''})")
+    return decoded.matrices, keep

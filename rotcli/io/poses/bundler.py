@@ -31,7 +31,7 @@ import os
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.poses.base import (PoseFormat, PoseOptions, check_matrices, drop_invalid, numbers,
+from rotcli.io.poses.base import (PoseFormat, PoseOptions, decode_rotations, numbers,
                                   parse_float, text_lines)
 from rotcli.math.pose import Poses
 
@@ -90,10 +90,9 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
     if unset.any():
         options.report(f"warning: {source}: {int(unset.sum())} camera"
                        f"{'s' if unset.sum() > 1 else ''} not reconstructed (all zeros) skipped")
-    r, bad, why = check_matrices(np.where(unset[:, None], np.eye(3).reshape(-1), vals[:, 3:12]),
-                                 options)
-    keep = drop_invalid(bad, lambda i: f"camera {i}: R is not a rotation: {why(i)}", where,
-                        source, options) & ~unset
+    r, keep = decode_rotations("matrix", np.where(unset[:, None], np.eye(3).reshape(-1),
+                                                  vals[:, 3:12]), source, where, options, "R: ")
+    keep &= ~unset
     names = list_names(source, n) or [str(k) for k in range(n)]
     fields = {"focal": vals[:, 0].copy(), "k1": vals[:, 1].copy(), "k2": vals[:, 2].copy(),
               "line": where}

@@ -35,7 +35,7 @@ import struct
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.poses.base import (PoseFormat, PoseOptions, check_quats, drop_invalid, numbers,
+from rotcli.io.poses.base import (PoseFormat, PoseOptions, decode_rotations, numbers,
                                   parse_float, text_lines)
 from rotcli.math.pose import Poses
 
@@ -136,15 +136,12 @@ def _columns(rows, where, source: str):
 
 
 def _poses(arr, ids, cams, names, where, extra, meta, source, options) -> Poses:
-    from rotcli.math.quaternion import quat_to_matrix
-
-    q, bad, why = check_quats(arr[:, :4], options)
-    keep = drop_invalid(bad, why, where, source, options)
+    r, keep = decode_rotations("quat", arr[:, :4], source, where, options)
     fields = {"image_id": np.array(ids, dtype=np.int64), "camera": _objects([str(c) for c in cams]),
               "line": np.array(where if where is not None else np.arange(1, len(ids) + 1),
                                dtype=np.int64)}
     fields.update({k: _objects(v) for k, v in extra.items()})
-    poses = Poses.from_world_to_camera(quat_to_matrix(q), arr[:, 4:7], axes="cv", names=names,
+    poses = Poses.from_world_to_camera(r, arr[:, 4:7], axes="cv", names=names,
                                        fields=fields, meta=meta)
     return poses if keep.all() else poses.take(keep)
 

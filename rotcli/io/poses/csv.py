@@ -123,7 +123,7 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
                         id_column=name_col, report=options.report)
     table.source_name = source
     decoded = form.decode(table.values[:, 3:], _form_options(options, scalar_last))
-    keep = drop_invalid(decoded.invalid, lambda i: decoded.problem(i).text(cli=True),
+    keep = drop_invalid(decoded.invalid, lambda i: decoded.problem(i).text(cli=options.cli_names),
                         table.lines, source, options)
     r = decoded.matrices
     position = table.values[:, :3]

@@ -34,7 +34,7 @@ from xml.parsers import expat
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.poses.base import PoseFormat, PoseOptions, check_matrices, drop_invalid
+from rotcli.io.poses.base import PoseFormat, PoseOptions, decode_rotations
 from rotcli.io.poses.opk_text import METASHAPE_TEXT
 from rotcli.math.pose import Poses
 
@@ -172,8 +172,8 @@ def _read_xml(data: bytes, source: str, options: PoseOptions) -> Poses:
     n = len(aligned)
     t4 = np.array([c["transform"] for c in aligned], dtype=np.float64).reshape(n, 4, 4)
     lines = np.array([c["transform_line"] for c in aligned], dtype=np.int64)
-    r_cam, bad, why = check_matrices(t4[:, :3, :3], options)
-    keep = drop_invalid(bad, lambda i: f"camera <transform>: {why(i)}", lines, source, options)
+    r_cam, keep = decode_rotations("matrix", t4[:, :3, :3].reshape(n, 9), source, lines, options,
+                                   "camera <transform>: ")
     rot = np.empty((n, 3, 3))
     center = np.empty((n, 3))
     for k, cam in enumerate(aligned):

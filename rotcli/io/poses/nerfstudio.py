@@ -26,7 +26,7 @@ import os
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.poses.base import PoseFormat, PoseOptions, check_matrices, drop_invalid, numbers
+from rotcli.io.poses.base import PoseFormat, PoseOptions, decode_rotations, numbers
 from rotcli.io.poses.jsontext import Raw, dumps, key_lines, load
 from rotcli.math.pose import Poses
 
@@ -71,8 +71,8 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
         mats.append(_matrix(frame["transform_matrix"], k, source, lines[k]))
         names.append(name)
     m = np.array(mats, dtype=np.float64).reshape(-1, 3, 4)
-    r, bad, why = check_matrices(m[:, :, :3], options)
-    keep = drop_invalid(bad, why, None if None in lines else lines, source, options)
+    r, keep = decode_rotations("matrix", m[:, :, :3].reshape(-1, 9), source,
+                               None if None in lines else lines, options)
     records = np.empty(len(frames), dtype=object)
     for k, frame in enumerate(frames):
         records[k] = {key: v for key, v in frame.items()}

@@ -29,8 +29,8 @@ import os
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.poses.base import (PoseFormat, PoseOptions, check_matrices, check_quats,
-                                  drop_invalid, numbers, parse_float, text_lines)
+from rotcli.io.poses.base import (PoseFormat, PoseOptions, decode_rotations, numbers,
+                                  parse_float, text_lines)
 from rotcli.math.pose import Poses
 
 __all__ = ["FORMAT"]
@@ -50,8 +50,6 @@ def _count(rows, i: int, source: str, what: str) -> int:
 
 
 def read(data: bytes, source: str, options: PoseOptions) -> Poses:
-    from rotcli.math.quaternion import quat_to_matrix
-
     lines = text_lines(data, source)
     rows = [(i, text.split()) for i, text in enumerate(lines, start=1) if text.strip()]
     if not rows or not rows[0][1][0].startswith("NVM_V3"):
@@ -89,12 +87,8 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
         m += 1
     k = 9 if r9t else 4
     arr = np.array(vals, dtype=np.float64).reshape(len(vals), width - 2)
-    if r9t:
-        r, bad, why = check_matrices(arr[:, 1:10], options)
-    else:
-        q, bad, why = check_quats(arr[:, 1:5], options)
-        r = quat_to_matrix(q)
-    keep = drop_invalid(bad, why, where, source, options)
+    r, keep = decode_rotations("matrix" if r9t else "quat", arr[:, 1:1 + k], source, where,
+                               options)
     fields = {"focal": arr[:, 0].copy(), "k1": arr[:, 1 + k + 3].copy(),
               "model": np.array(model, dtype=np.int64), "line": np.array(where, dtype=np.int64)}
     c2w = np.swapaxes(r, 1, 2)
