@@ -113,6 +113,15 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
                                                     line).rstrip(), keep="\t\n"), err=True)
 
 
+def _one_too_many(err: click.ClickException, args) -> click.ClickException:
+    """``--quat 1 0 0 0 -0.5``: click's "no such option '-0'" (or "unexpected extra
+    argument") becomes "--quat takes 4 numbers"."""
+    from rotcli.cli.orientation import one_too_many
+
+    message = one_too_many(args)
+    return click.UsageError(message, ctx=getattr(err, "ctx", None)) if message else err
+
+
 def _quiet_stdout() -> None:
     # After EPIPE, Python would complain again while flushing stdout at exit.
     try:
@@ -151,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
         except click.exceptions.Exit as err:
             return err.exit_code
         except click.ClickException as err:
+            if isinstance(err, (click.NoSuchOption, click.UsageError)) and not isinstance(
+                    err, click.BadParameter):
+                err = _one_too_many(err, args)
             err.show(file=EscapingWriter(sys.stderr))
             return err.exit_code
         except (click.Abort, KeyboardInterrupt):

@@ -41,6 +41,7 @@ __all__ = [
     "modifiers_used",
     "refuse_unused",
     "check_stray_value",
+    "one_too_many",
 ]
 
 _OPTION_FORMS = {f.option.replace("-", "_"): f for f in forms.FORMS.values() if f.option}
@@ -175,8 +176,41 @@ def check_stray_value(kwargs: dict) -> None:
                  and not os.path.exists(f)), None)
     if form is None or file is None:
         return
-    raise click.UsageError(f"{flag} takes {form.width} number{'s' if form.width > 1 else ''} "
-                           f"({form.metavar}); {file!r} is one too many")
+    raise click.UsageError(f"{_takes(form)}; {file!r} is one too many")
+
+
+def one_too_many(args) -> str | None:
+    """For a command line such as ``--quat 1 0 0 0 -0.5`` (which click reads as an
+    unknown option ``-0``) or ``matrix --opk 1 2 3 4`` (an unexpected argument): the
+    message that the orientation option takes N numbers, or None.
+
+    Examples
+    --------
+    >>> one_too_many(["convert", "--quat", "1", "0", "0", "0", "-0.5"])
+    "--quat takes 4 numbers (Q0 Q1 Q2 Q3); '-0.5' is one too many"
+    >>> one_too_many(["convert", "--quat", "1", "0", "0", "0", "--to", "opk"]) is None
+    True
+    """
+    args = list(args)
+    for i, arg in enumerate(args):
+        dest = arg[2:].replace("-", "_") if arg.startswith("--") else None
+        record = _OPTION_FORMS.get(dest) or _OPTION_FAMILIES.get(dest)
+        if record is None:
+            continue
+        n = record.width + (1 if dest in _OPTION_FAMILIES else 0)
+        extra = args[i + 1 + n] if i + 1 + n < len(args) else None
+        if extra is not None and _is_number(extra) and not os.path.exists(extra):
+            return f"{_takes(record)}; {extra!r} is one too many"
+    return None
+
+
+def _takes(record) -> str:
+    """"--quat takes 4 numbers (Q0 Q1 Q2 Q3)", "--euler takes SEQ and 3 numbers (…)"."""
+    numbers = f"{record.width} number{'s' if record.width > 1 else ''}"
+    selector = getattr(record, "selector", None) or getattr(record, "family", None) and "SEQ"
+    lead = f"{selector} and " if selector else ""
+    option = record.option or record.family
+    return f"--{option} takes {lead}{numbers} ({record.metavar})"
 
 
 def _is_number(text: str) -> bool:

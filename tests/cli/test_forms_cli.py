@@ -135,6 +135,10 @@ def test_options_that_act_are_accepted(args):
     (["convert", "--opk", "1", "2", "3", "4", "--to", "quat"], "--opk takes 3 numbers"),
     (["transform", "--opk", "1", "2", "3", "4"], "--opk takes 3 numbers"),
     (["convert", "--rotvec", "1", "2", "3", "4.5"], "--rotvec takes 3 numbers"),
+    (["convert", "--quat", "1", "0", "0", "0", "-0.5"], "--quat takes 4 numbers"),
+    (["matrix", "--opk", "1", "2", "3", "4"], "--opk takes 3 numbers"),
+    (["convert", "--euler", "ZYX", "1", "2", "3", "-4", "--to", "quat"],
+     "--euler takes SEQ and 3 numbers"),
 ])
 def test_one_number_too_many_says_how_many(capsys, args, says):
     code, out, err = run(capsys, *args)
