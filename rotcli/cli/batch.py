@@ -62,6 +62,7 @@ class Recipe:
 
     dims: tuple[int, ...] = (3,)
     default_columns = None          # None: the io layer's defaults
+    edit = None                     # None: the coordinates rewritten in place (ColumnEdit())
     processes = True                # one big CSV: the engine may fork workers (not with pyproj)
     units = "m"                     # unit of the output coordinates, for LAS messages
     noun = ("row", "rows")          # what is skipped and counted, for the messages
@@ -192,6 +193,8 @@ def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progr
     transform = recipe.bind(report)
     name = source_name(source)
     extra = {} if recipe.default_columns is None else {"default_columns": recipe.default_columns}
+    if recipe.edit is not None:
+        extra["edit"] = recipe.edit
     summary = process_points(source, "-" if output is None else output, transform,
                              options=spec.csv, dims=recipe.dims, report=report,
                              progress=progress, processes=processes,

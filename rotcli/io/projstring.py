@@ -27,8 +27,9 @@ Reading (:func:`parse_proj`) follows PROJ's own definitions
 
 Writing (:func:`to_proj`) gives one operation step, numbers shortest-exact:
 metres as Python's ``repr``; arc seconds and ppm as the shortest decimal that
-gives back the same radians and the same scale factor ``1 + s·10⁻⁶`` (so a
-scale of 1.000208 is written ``+s=208``, not ``+s=207.999999999986``):
+gives back the same radians (to 2 ulp) and the same scale factor
+``1 + s·10⁻⁶`` (so a scale of 1.000208 is written ``+s=208``, not
+``+s=207.999999999986``):
 
 - a :class:`~rotcli.math.helmert.Helmert` as published (its convention, its
   matrix: ``+exact`` unless small-angle; ``molobadekas`` with a pivot);
@@ -267,19 +268,22 @@ def _num(v: float) -> str:
     return repr(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
 
 
-def _shortest(value: float, back) -> str:
-    """The shortest decimal text t with ``back(float(t)) == back(value)``."""
+def _shortest(value: float, back, ulps: int = 0) -> str:
+    """The shortest decimal text t with ``back(float(t))`` within ``ulps`` units in
+    the last place of ``back(value)``."""
     target = back(float(value))
+    tol = ulps * np.spacing(abs(target))
     for digits in range(1, 18):
         text = f"{float(value):.{digits}g}"
-        if back(float(text)) == target:
+        if abs(back(float(text)) - target) <= tol:
             return _num(float(text))
     return _num(value)
 
 
 def _arcsec(radians) -> list[str]:
-    """Arc seconds, shortest text that gives the same radians back."""
-    return [_shortest(float(a), lambda v: float(to_radians(v, "arcsec")))
+    """Arc seconds, shortest text that gives the same radians back (to 2 ulp: the
+    last bit of an angle read off a matrix is rounding)."""
+    return [_shortest(float(a), lambda v: float(to_radians(v, "arcsec")), 2)
             for a in np.atleast_1d(from_radians(radians, "arcsec"))]
 
 

@@ -13,7 +13,6 @@ from rotcli.cli.options import (
     common_options,
     format_option,
     given_orientations,
-    orientation_from_options,
     orientation_options,
     point_file_options,
 )
@@ -24,6 +23,14 @@ from rotcli.cli.orientation import (
     modifiers_used,
     orientation_form,
     refuse_unused,
+)
+from rotcli.cli.datum import (
+    as_similarity,
+    datum_given,
+    datum_options,
+    proj_text,
+    refuse_datum_modifiers,
+    resolve_transformation,
 )
 from rotcli.cli.output import format_row
 from rotcli.cli.rows import target_forms, target_names
@@ -61,7 +68,8 @@ Examples:
 @click.option("--to", "to", type=FormType(("all", *ATTITUDES)), default=None,
               help="Form to write: " + ", ".join(forms.form_names()) + ", all (the first four) "
                    "or ypr/gimbal (single value: default all).")
-@format_option("text", "csv", "json")
+@format_option("text", "csv", "json", "proj")
+@datum_options
 @click.option("--keep", is_flag=True, help="Batch: keep the input columns; new ones follow them.")
 @click.option("--crs", default=None, help="ypr/gimbal: the projected world CRS of ΩΦΚ.")
 @click.option("--position-columns", default=None, metavar="X,Y",
@@ -86,8 +94,9 @@ def convert(from_, to, fmt, keep, crs, position_columns, position_crs, **kwargs)
             raise click.UsageError("a FILE needs --from (the form of its orientation columns)")
         _single(to or "all", fmt, kwargs)
         return
-    if given_orientations(kwargs):
+    if given_orientations(kwargs) or datum_given(kwargs):
         raise click.UsageError("give either an orientation option or --from with a FILE, not both")
+    refuse_datum_modifiers(kwargs)
     if to is None:
         raise click.UsageError("--from needs --to")
     if fmt is not None:
@@ -117,17 +126,25 @@ def _single(to: str, fmt: str | None, kwargs: dict) -> None:
         raise click.UsageError(f"--to {to} works on files of camera positions: "
                                "give FILE, --from opk and --crs")
     flag, form, _ = orientation_form(kwargs)
-    written = ("opk", "axis-angle") if fmt == "json" else target_forms(to)
+    flag = flag or datum_given(kwargs)
+    written = () if fmt == "proj" else ("opk", "axis-angle") if fmt == "json" \
+        else target_forms(to)
     candidates = (*forms.MODIFIERS, *POINT_FORMAT_OPTIONS, *_SPECIFIC, "precision")
     used = modifiers_used(form, written) | ({"units"} if fmt == "json" else set())
-    if fmt != "json":
+    if kwargs.get("helmert") is not None:
+        used.add("units")
+    if fmt not in ("json", "proj"):
         used.add("precision")
     refuse_unused(used, candidates, f"'convert {flag or ''}' on one value does not use it",
                   _PURPOSES)
     options = form_options_from(kwargs)
     precision = kwargs.get("precision")
     output = kwargs.get("output")
-    similarity = orientation_from_options(kwargs)
+    resolved = resolve_transformation(kwargs)
+    if fmt == "proj":
+        _emit(proj_text(resolved) + "\n", output)
+        return
+    similarity = as_similarity(resolved)
     if fmt == "json":
         from rotcli.io.params import Params, params_to_json
 

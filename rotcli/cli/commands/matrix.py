@@ -8,9 +8,16 @@ import numpy as np
 from rotcli.cli.options import (
     common_options,
     format_option,
-    orientation_from_options,
     orientation_options,
     precision_option,
+)
+from rotcli.cli.datum import (
+    as_similarity,
+    datum_given,
+    datum_options,
+    linear_matrix,
+    proj_text,
+    resolve_transformation,
 )
 from rotcli.cli.orientation import modifiers_used, orientation_form, refuse_unused
 from rotcli.cli.output import echo_rows, format_number, print_table, stdout_is_terminal
@@ -27,6 +34,8 @@ Examples:
   rotcli matrix --angle 30
   rotcli matrix --opk 1.2 -0.7 35.5 --translation -500000 -4250000 0 --format json > p.json
   rotcli matrix --enu 9.19 45.46
+  rotcli matrix --helmert 0 0 4.5 0 0 0.554 0.219 --convention position-vector --format proj
+  rotcli matrix --opk 1.2 -0.7 35.5 --translation -500000 -4250000 0 --format proj
 """
 
 
@@ -38,7 +47,8 @@ Examples:
               help="Translation T to put in the JSON parameter file.")
 @click.option("--scale", type=float, default=None, metavar="S",
               help="Scale s to put in the JSON parameter file.")
-@format_option("text", "csv", "json")
+@datum_options
+@format_option("text", "csv", "json", "proj")
 @precision_option
 @common_options
 def matrix(fmt, precision, enu, **kwargs):
@@ -51,10 +61,15 @@ def matrix(fmt, precision, enu, **kwargs):
     parameter file with every form of the rotation.
     """
     flag, form, _ = orientation_form(kwargs)
+    flag = flag or datum_given(kwargs)
     json = fmt == "json"
     # the JSON parameter file writes angles (ΩΦΚ, axis–angle) and carries T and s
     used = modifiers_used(form) | ({"units", "out_units", "translation", "scale"} if json
                                    else {"precision"})
+    if fmt == "proj":
+        used |= {"translation", "scale"}
+    if kwargs.get("helmert") is not None:
+        used.add("units")
     refuse_unused(used, (*MODIFIERS, "translation", "scale", "precision"),
                   f"'matrix {flag or ''}{' --format json' if json else ''}' does not use it",
                   {"translation": "the parameter file (--format json)",
@@ -67,15 +82,17 @@ def matrix(fmt, precision, enu, **kwargs):
         from rotcli.math.rotation import Rotation
 
         enu_rotation = Rotation.from_matrix(enu_matrix(enu[0], enu[1]))
-    similarity = orientation_from_options(kwargs, extra=("--enu", enu_rotation))
-    planar = similarity.rotation.planar
-    rotation = similarity.rotation
-    m = rotation.as_plane_matrix() if planar else rotation.as_matrix()
+    resolved = resolve_transformation(kwargs, extra=("--enu", enu_rotation))
+    if fmt == "proj":
+        click.echo(proj_text(resolved))
+        return
     if fmt == "json":
         from rotcli.io.params import Params, params_to_json
 
-        click.echo(params_to_json(Params(similarity), out_units), nl=False)
+        click.echo(params_to_json(Params(as_similarity(resolved)), out_units), nl=False)
         return
+    m = linear_matrix(resolved)
+    planar = m.shape == (2, 2)
     if fmt is None and stdout_is_terminal():
         det = float(np.linalg.det(m))
         err = float(np.max(np.abs(m.T @ m - np.eye(m.shape[0]))))
