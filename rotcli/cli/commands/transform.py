@@ -8,7 +8,7 @@ import numpy as np
 from dataclasses import dataclass
 
 from rotcli.cli.batch import Recipe, run_points
-from rotcli.cli.datum import datum_options, resolve_transformation
+from rotcli.cli.datum import datum_given, datum_options, resolve_transformation
 from rotcli.cli.options import (
     common_options,
     many_files_options,
@@ -136,7 +136,9 @@ def transform(inverse, epoch_column, **kwargs):
     other dimension and record; several files go to --out-dir.
     """
     flag, form, _ = orientation_form(kwargs)
-    refuse_unused(modifiers_used(form), MODIFIERS,
+    flag = flag or datum_given(kwargs)
+    used = modifiers_used(form) | ({"units"} if kwargs.get("helmert") is not None else set())
+    refuse_unused(used, MODIFIERS,
                   f"'transform {flag or ''}' writes points, not angles or quaternions")
     from rotcli.cli.options import parse_columns
 
