@@ -1,9 +1,10 @@
 """One point command over one file or many: here, in worker processes, or on a Dask cluster.
 
-``transform``, ``reproject`` and ``enu`` describe their work as a
-:class:`Recipe` (a small picklable object that builds the vectorised
-transform where it runs) and hand it, with the click values, to
-:func:`run_points`.  This is the only place that knows how files are fanned out.
+``transform``, ``reproject``, ``enu`` (:func:`run_points`) and ``poses``
+(:func:`run_files`) describe their work as a :class:`~rotcli.cli.jobs.Recipe`
+(a small picklable object that builds the vectorised transform where it runs)
+and hand it, with the click values, to this module: the only place that knows
+how files are fanned out.
 
 Conventions
 -----------
@@ -35,84 +36,20 @@ import glob
 import os
 import signal
 import time
-from dataclasses import dataclass, field
 
 import click
 
-from rotcli.cli.main import error_text
+from rotcli.cli.jobs import JobResult, JobSpec, Recipe, is_las, job_in_worker, worker_start
 from rotcli.cli.options import point_file_options_from
 from rotcli.cli.pointfile import progress_bar, report_to_stderr
 from rotcli.errors import DataError
 
-__all__ = ["Recipe", "JobSpec", "JobResult", "run_points", "run_files", "run_job", "job_in_worker", "is_las",
-           "output_name", "expand_inputs", "cpu_count"]
+__all__ = ["run_points", "run_files", "output_name", "expand_inputs", "cpu_count"]
 
 _CSV_ONLY = (("delimiter", "-d/--delimiter"), ("header", "--header/--no-header"),
              ("columns", "-c/--columns"), ("decimal_comma", "--decimal-comma"),
              ("precision", "--precision"))
 _LAS_ONLY = (("las_scale", "--las-scale"), ("las_offset", "--las-offset"))
-_INTERRUPTED = False   # in a worker process: a Ctrl-C arrived
-
-
-class Recipe:
-    """What a command does to the points of one file; picklable, built where it runs.
-
-    Subclasses set the class attributes and implement :meth:`make`.
-    """
-
-    dims: tuple[int, ...] = (3,)
-    default_columns = None          # None: the io layer's defaults
-    edit = None                     # None: the coordinates rewritten in place (ColumnEdit())
-    processes = True                # one big CSV: the engine may fork workers (not with pyproj)
-    units = "m"                     # unit of the output coordinates, for LAS messages
-    noun = ("row", "rows")          # what is skipped and counted, for the messages
-
-    def run(self, spec: "JobSpec", source: str, output, *, report, progress=None,
-            processes: bool = False) -> "JobResult":
-        """The whole job on one file (default: a point file, :func:`run_job`)."""
-        return run_job(self, spec, source, output, report=report, progress=progress,
-                       processes=processes)
-
-    def make(self):
-        """The vectorised transform ``f((n, k) float64) -> (n, k) | RowResult``."""
-        raise NotImplementedError
-
-    def bind(self, report):
-        """:meth:`make` for one job whose messages (not about a row) go to ``report``."""
-        return self.make()
-
-    def bind_las(self, report, header, source: str):
-        """:meth:`bind` for a LAS/LAZ file, whose header (its CRS, say) may matter."""
-        return self.bind(report)
-
-    def check_columns(self, k: int, names, source: str) -> None:
-        """Raise DataError when the selected columns do not suit the transform."""
-
-    def edit_las_header(self, header) -> None:
-        """Change the output LAS header's records (the CRS, say)."""
-
-
-@dataclass(frozen=True)
-class JobSpec:
-    """The file options shared by every job of a run."""
-
-    csv: object                 # rotcli.io.PointFileOptions
-    las: object                 # rotcli.io.las.LasOptions
-    file_format: str | None = None
-
-
-@dataclass
-class JobResult:
-    """What one job did (sent back from a worker process)."""
-
-    source: str
-    output: str | None
-    rows: int = 0
-    skipped: int = 0
-    max_error: float | None = None
-    note: str | None = None
-    reports: list = field(default_factory=list)
-    error: str | None = None
 
 
 def cpu_count() -> int:
@@ -120,13 +57,6 @@ def cpu_count() -> int:
     if hasattr(os, "sched_getaffinity"):
         return max(len(os.sched_getaffinity(0)), 1)
     return os.cpu_count() or 1
-
-
-def is_las(path, file_format) -> bool:
-    """Whether ``path`` is read as LAS/LAZ (``--format``, else its extension)."""
-    from rotcli.io.las import is_las_path
-
-    return file_format == "las" if file_format else is_las_path(path)
 
 
 def output_name(source: str, suffix: str) -> str:
@@ -159,72 +89,6 @@ def expand_inputs(args) -> list[str]:
         else:
             out.append(arg)
     return out
-
-
-def run_job(recipe: Recipe, spec: JobSpec, source: str, output, *, report, progress=None,
-            processes: bool = False) -> JobResult:
-    """Run ``recipe`` on one file; errors propagate (DataError, OSError)."""
-    result = JobResult(source, output)
-    if is_las(source, spec.file_format):
-        from rotcli.io.las import process_las, read_header
-
-        if source == "-":
-            raise DataError("LAS/LAZ input must be a file, not standard input")
-        if output in (None, "-"):
-            raise DataError("LAS/LAZ output needs a file name (-o FILE.laz or --out-dir)",
-                            source=source)
-        transform = recipe.bind_las(report, read_header(source), source)
-        las_progress = None
-        if progress is not None:
-            size = os.path.getsize(source)
-            las_progress = lambda done, total: progress(size * done // max(total, 1))  # noqa: E731
-        recipe.check_columns(3, ("x", "y", "z"), source)
-        summary = process_las(source, output, transform, options=spec.las,
-                              header_edit=recipe.edit_las_header, report=report,
-                              progress=las_progress)
-        result.rows, result.skipped, result.max_error = summary.points, summary.skipped, \
-            summary.max_error
-        if summary.offset_changed:
-            result.note = ("offset re-chosen: " + " ".join(f"{v:.15g}" for v in summary.offsets)
-                           + " (the header's does not hold every output point)")
-        return result
-    from rotcli.io import process_points, source_name
-
-    transform = recipe.bind(report)
-    name = source_name(source)
-    extra = {} if recipe.default_columns is None else {"default_columns": recipe.default_columns}
-    if recipe.edit is not None:
-        extra["edit"] = recipe.edit
-    summary = process_points(source, "-" if output is None else output, transform,
-                             options=spec.csv, dims=recipe.dims, report=report,
-                             progress=progress, processes=processes,
-                             on_columns=lambda k, names: recipe.check_columns(k, names, name),
-                             **extra)
-    result.rows, result.skipped = summary.rows, summary.skipped
-    return result
-
-
-def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> JobResult:
-    """:meth:`Recipe.run` in a worker: messages collected, a bad file becomes ``error``."""
-    global _INTERRUPTED
-    if _INTERRUPTED:   # Ctrl-C reached this worker: start nothing more
-        return JobResult(source, output, error=f"{source}: not started (interrupted)")
-    reports: list[str] = []
-    in_pool = signal.getsignal(signal.SIGINT) is _note_interrupt
-    if in_pool:   # during a job Ctrl-C raises, so that the temporary output is removed
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        result = recipe.run(spec, source, output, report=reports.append)
-    except (DataError, OSError, MemoryError) as err:
-        result = JobResult(source, output, error=error_text(err))
-    except KeyboardInterrupt:   # the output's temporary file is already removed
-        _INTERRUPTED = True
-        raise
-    finally:
-        if in_pool:
-            signal.signal(signal.SIGINT, _note_interrupt)
-    result.reports = reports
-    return result
 
 
 def _las_line(result: JobResult, units: str) -> str:
@@ -372,7 +236,7 @@ def _run_local(recipe, spec, pairs, workers):
 
     # Ctrl-C / SIGTERM raise here: the pool waits for its workers to remove their files
     with signals_raise(), ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                              initializer=_worker_start) as pool:
+                                              initializer=worker_start) as pool:
         futures = {pool.submit(job_in_worker, recipe, spec, src, dst): (src, dst)
                    for src, dst in pairs}
         try:
@@ -391,27 +255,6 @@ def _run_local(recipe, spec, pairs, workers):
         finally:
             for fut in futures:
                 fut.cancel()
-
-
-def _note_interrupt(signum, frame) -> None:
-    global _INTERRUPTED
-    _INTERRUPTED = True
-
-
-def _worker_start() -> None:
-    """A worker notes Ctrl-C between jobs (and then starts none), raises it during one;
-    it ends with its parent (Linux's PR_SET_PDEATHSIG)."""
-    import sys
-
-    signal.signal(signal.SIGINT, _note_interrupt)
-
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
 
 
 def _summarise(results, recipe: Recipe, total: int, start: float) -> None:

@@ -55,7 +55,7 @@ def _tune_malloc() -> None:
 
 def file_job(recipe, spec, source: str, output: str):
     """One file on a worker: :func:`rotcli.cli.batch.job_in_worker`."""
-    from rotcli.cli.batch import job_in_worker
+    from rotcli.cli.jobs import job_in_worker
 
     _tune_malloc()
     return job_in_worker(recipe, spec, source, output)
@@ -76,7 +76,7 @@ def connect(address: str):
 
 def run_on_cluster(address: str, recipe, spec, pairs):
     """Yield the JobResults of ``pairs`` run on the cluster at ``address``."""
-    from rotcli.cli.batch import JobResult
+    from rotcli.cli.jobs import JobResult
 
     client = connect(address)
     try:
@@ -102,7 +102,7 @@ def run_on_cluster(address: str, recipe, spec, pairs):
 
 
 def _blocked(recipe, spec, source: str) -> bool:
-    from rotcli.cli.batch import is_las
+    from rotcli.cli.jobs import is_las
 
     return (not is_las(source, spec.file_format) and os.path.isfile(source)
             and os.path.getsize(source) > BLOCK_SIZE)
@@ -118,7 +118,7 @@ def block_job(recipe, path: str, start: int, end: int, first_line: int, layout):
 
 def _run_blocks(client, recipe, spec, source: str, output: str):
     """One big delimited-text file, block by block; the output written here, in order."""
-    from rotcli.cli.batch import JobResult
+    from rotcli.cli.jobs import JobResult
     from rotcli.io import atomic_output, check_not_input, source_name
     from rotcli.io.blocks import count_lines, plan_blocks, write_blocks
     from rotcli.io.records import DEFAULT_COLUMNS

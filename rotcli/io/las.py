@@ -47,6 +47,7 @@ import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.atomic import atomic_output, check_not_input
+from rotcli.io.quantize import I32, choose_offset, estimated_offsets
 
 __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSummary",
            "is_las_path", "require_laspy", "read_header", "process_las"]
@@ -55,7 +56,6 @@ LAS_SUFFIXES = (".las", ".laz")
 #: Points per chunk: ~9 MB of point records (format 3), ~6 MB per float64 (n, 3) array.
 CHUNK_POINTS = 1 << 18
 INSTALL_HINT = "LAS/LAZ files need laspy with the lazrs backend: pip install 'rotcli[las]'"
-_I32 = (-(2 ** 31), 2 ** 31 - 1)
 
 
 @dataclass(frozen=True)
@@ -144,26 +144,6 @@ def _read_errors():
 
 def _one_line(err: BaseException) -> str:
     return " ".join(str(err).split()) or type(err).__name__
-
-
-def _fits(lo, hi, scales, offsets) -> bool:
-    qlo = np.round((np.asarray(lo) - offsets) / scales)
-    qhi = np.round((np.asarray(hi) - offsets) / scales)
-    return bool(np.all(qlo >= _I32[0]) and np.all(qhi <= _I32[1]))
-
-
-def _choose_offset(lo, hi, scales) -> np.ndarray | None:
-    """An offset with which [lo, hi] fits the 32-bit integers, or None if none does."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        return None
-    centre = (lo + hi) / 2
-    step = scales * 1e6
-    offsets = np.round(centre / step) * step
-    for candidate in (offsets, centre):
-        if _fits(lo, hi, scales, candidate):
-            return candidate
-    return None
 
 
 class _Job:
@@ -289,7 +269,7 @@ class _Job:
                     record, out = record[keep], out[keep]
                     skipped += nskip
                 q = np.round((out - offsets) / scales)
-                over = (q < _I32[0]) | (q > _I32[1])
+                over = (q < I32[0]) | (q > I32[1])
                 if over.any():
                     row, axis = np.argwhere(over)[0]
                     numbers = np.arange(first, first + len(xyz))
@@ -311,24 +291,6 @@ class _Job:
             writer.close()
         return LasSummary(points, skipped, max_error, tuple(map(float, scales)),
                           tuple(map(float, offsets)), False)
-
-
-def _estimated_offsets(header, transform, scales) -> np.ndarray:
-    """The header's offsets if the transformed corners of its bounding box fit with them,
-    else offsets chosen for those corners (the header's again when none fit: measured later)."""
-    offsets = np.asarray(header.offsets, float)
-    corners = np.array([[(header.mins, header.maxs)[(i >> a) & 1][a] for a in range(3)]
-                        for i in range(8)], float)
-    with np.errstate(all="ignore"):
-        est = transform(corners)
-    est = np.asarray(getattr(est, "values", est), float)
-    if est.shape != (8, 3) or not np.all(np.isfinite(est)):
-        return offsets
-    lo, hi = est.min(axis=0), est.max(axis=0)
-    if _fits(lo, hi, scales, offsets):
-        return offsets
-    chosen = _choose_offset(lo, hi, scales)
-    return offsets if chosen is None else chosen
 
 
 def read_header(path):
@@ -413,7 +375,7 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
         raise job.fail(f"the scale must be positive, got {' '.join(map(repr, scales.tolist()))}")
     compress = os.fspath(output).lower().endswith(".laz")
     fixed = options.offset is not None
-    offsets = np.asarray(options.offset if fixed else _estimated_offsets(header, transform,
+    offsets = np.asarray(options.offset if fixed else estimated_offsets(header, transform,
                                                                         scales), float)
     changed = not np.array_equal(offsets, np.asarray(header.offsets, float))
     for attempt in range(2):
@@ -435,7 +397,7 @@ def process_las(source, output, transform: Callable, *, options: LasOptions = La
                                f"LAS with scale {float(scales[over.axis])!r} and offset "
                                f"{float(offsets[over.axis])!r}", over.number) from None
             lo, hi, at_lo, at_hi = job.bounds()
-            chosen = _choose_offset(lo, hi, scales)
+            chosen = choose_offset(lo, hi, scales)
             if chosen is None:
                 span = hi - lo
                 ax = int(np.argmax(span / scales))

@@ -7,7 +7,8 @@ import numpy as np
 
 from dataclasses import dataclass
 
-from rotcli.cli.batch import Recipe, run_points
+from rotcli.cli.batch import run_points
+from rotcli.cli.jobs import Recipe
 from rotcli.cli.options import common_options, many_files_options, operation_options
 from rotcli.io import GEOGRAPHIC_COLUMNS
 

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import click
 
-from rotcli.cli.batch import JobResult, Recipe, run_files
+from rotcli.cli.batch import run_files
+from rotcli.cli.jobs import JobResult, Recipe
 from rotcli.cli.options import common_options, fan_out_options, operation_options, precision_option
 from rotcli.errors import DataError
 

@@ -7,7 +7,8 @@ import numpy as np
 
 from dataclasses import dataclass
 
-from rotcli.cli.batch import Recipe, run_points
+from rotcli.cli.batch import run_points
+from rotcli.cli.jobs import Recipe
 from rotcli.cli.options import common_options, many_files_options, operation_options
 from rotcli.errors import DataError
 from rotcli.io import DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS
@@ -130,7 +131,8 @@ def reproject(from_crs, to_crs, allow_ballpark, show_operation, **kwargs):
     error naming the grid, unless --allow-ballpark.  Points outside the area
     of use of --from-crs or --to-crs are warned about (once per file).
     """
-    from rotcli.cli.batch import expand_inputs, is_las
+    from rotcli.cli.batch import expand_inputs
+    from rotcli.cli.jobs import is_las
     from rotcli.geodesy import parse_crs, transformer
 
     target_crs = parse_crs(to_crs, option="--to-crs")

@@ -7,8 +7,9 @@ import numpy as np
 
 from dataclasses import dataclass
 
-from rotcli.cli.batch import Recipe, run_points
+from rotcli.cli.batch import run_points
 from rotcli.cli.datum import datum_given, datum_options, resolve_transformation
+from rotcli.cli.jobs import Recipe
 from rotcli.cli.options import (
     common_options,
     many_files_options,
