@@ -306,16 +306,18 @@ def write(poses: Poses, options: PoseOptions) -> bytes:
             out.append(struct.pack("<Q", len(pts)) + pts.astype(_POINT).tobytes())
         return b"".join(out)
     cols = [numbers(col, options.precision) for col in np.column_stack([q, t]).T]
-    before = poses.fields.get("colmap_before") if same else None
-    lines = [] if same else [HEADER.rstrip("\n")]
+    rows = list(map(" ".join, zip(map(str, image_ids.tolist()), *cols,
+                                  map(str, cam_ids.tolist()), poses.names.tolist())))
+    if not same:   # each image line and its empty POINTS2D line
+        return (HEADER + "".join(row + "\n\n" for row in rows)).encode("utf-8",
+                                                                         "surrogateescape")
+    before = poses.fields.get("colmap_before")
+    lines = []
     for k in range(len(poses)):
-        if before is not None:
-            lines.extend(before[k])
-        lines.append(f"{image_ids[k]} {cols[0][k]} {cols[1][k]} {cols[2][k]} {cols[3][k]} "
-                     f"{cols[4][k]} {cols[5][k]} {cols[6][k]} {cam_ids[k]} {poses.names[k]}")
-        lines.append(_points_text(points[k]) if points is not None else "")
-    if same:
-        lines.extend(poses.meta.get("colmap_after", []))
+        lines.extend(before[k])
+        lines.append(rows[k])
+        lines.append(_points_text(points[k]))
+    lines.extend(poses.meta.get("colmap_after", []))
     return ("\n".join(lines) + "\n").encode("utf-8", "surrogateescape")
 
 
