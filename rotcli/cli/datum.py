@@ -143,6 +143,12 @@ def resolve_transformation(kwargs: dict, *, extra=None, epoch_column=None) -> Re
     values = {n: kwargs.pop(n, None) for n in DATUM_SOURCES}
     mods = {n: kwargs.pop(n, None) for n in DATUM_MODIFIERS}
     epoch = mods.pop("epoch")
+    translation = kwargs.get("translation")
+    if translation is not None and len(translation) == 2:
+        if kwargs.get("angle") is None:
+            raise click.UsageError("--translation TX TY (two numbers) is for 2-D points with "
+                                   "--angle; give TX TY TZ for a 3-D transformation")
+        kwargs["translation"] = (*translation, 0.0)
     if not names:
         stray = [n for n, v in mods.items() if v not in (None, False)]
         if stray or epoch is not None or epoch_column is not None:

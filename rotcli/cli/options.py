@@ -87,13 +87,62 @@ def operation_options(func):
     )(func)
 
 
+class _TwoOrThree(click.Option):
+    """An option of 2 or 3 numbers (``--translation TX TY [TZ]``): click options have
+    a fixed count, so the parser takes the first and then up to two more numbers."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("type", click.UNPROCESSED)
+        super().__init__(*args, **kwargs)
+
+    def add_to_parser(self, parser, ctx):
+        super().add_to_parser(parser, ctx)
+        for name in self.opts:
+            opt = parser._long_opt.get(name) or parser._short_opt.get(name)
+            if opt is None:
+                continue
+            previous = opt.process
+
+            def process(value, state, _previous=previous):
+                values = [value]
+                while state.rargs and len(values) < 3 and _is_float(state.rargs[0]):
+                    values.append(state.rargs.pop(0))
+                _previous(tuple(values), state)
+            opt.process = process
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _numbers_2_or_3(ctx, param, value):
+    if value is None:
+        return None
+    values = value if isinstance(value, tuple) else (value,)
+    try:
+        numbers = tuple(float(v) for v in values)
+    except ValueError:
+        raise click.BadParameter(f"expected numbers, got {' '.join(map(str, values))}") from None
+    if len(numbers) < 2:
+        raise click.BadParameter("give TX TY (2-D points) or TX TY TZ")
+    return numbers
+
+
 def transform_options(func):
-    """``--inverse``, ``--translation``, ``--scale`` (SPEC §1 forward/inverse)."""
+    """``--inverse``, ``--translation``, ``--scale`` (SPEC §1 forward/inverse).
+
+    ``--translation`` takes TX TY TZ, or TX TY for 2-D points (``--angle``)."""
     return _compose(
         click.option("--inverse", is_flag=True,
                      help="Apply the inverse: x = Rᵀ·(X − T)/s instead of X = T + s·R·x."),
-        click.option("--translation", nargs=3, type=float, default=None, metavar="TX TY TZ",
-                     help="Translation T (added after rotation and scale)."),
+        click.option("--translation", cls=_TwoOrThree, callback=_numbers_2_or_3, default=None,
+                     metavar="TX TY [TZ]",
+                     help="Translation T (added after rotation and scale); TX TY for 2-D "
+                          "points."),
         click.option("--scale", type=float, default=None, metavar="S",
                      help="Scale s (> 0)."),
     )(func)

@@ -7,8 +7,11 @@ Modules: :mod:`~rotcli.math.units` (deg, rad, gon, arcsec, mgon),
 (checks, nearest rotation), :mod:`~rotcli.math.euler` (every Euler sequence,
 yaw-pitch-roll and DJI gimbal angles), :mod:`~rotcli.math.forms` (the registry of
 rotation forms, one validator), :mod:`~rotcli.math.rotation` (`Rotation`),
-:mod:`~rotcli.math.similarity` (`Similarity`) and :mod:`~rotcli.math.fit`
-(absolute orientation).
+:mod:`~rotcli.math.similarity` (`Similarity`), :mod:`~rotcli.math.fit`
+(absolute orientation), :mod:`~rotcli.math.fit2d` (the 2-D 4-parameter fit),
+:mod:`~rotcli.math.fitstats` (σ₀, standard deviations, outliers),
+:mod:`~rotcli.math.helmert` (7/15-parameter Helmert, PROJ's conventions) and
+:mod:`~rotcli.math.affine` (PROJ's affine map).
 """
 
 from rotcli.math.axis_angle import axis_angle_to_matrix, matrix_to_axis_angle

@@ -155,3 +155,16 @@ def test_small_angle_has_no_parameter_file(capfd):
     m = np.array([ln.split() for ln in out.splitlines()], float)
     r = 0.554 / 206264.80624709636
     assert code == 0 and np.allclose(m, [[1, -r, 0], [r, 1, 0], [0, 0, 1]], atol=1e-17)
+
+
+def test_plane_translation_takes_two_numbers(capfd):
+    pts = "e,n\n10,0\n0,10\n"
+    two = invoke("transform", "-", "--angle", "90", "--translation", "100", "-200", input=pts)
+    three = invoke("transform", "-", "--angle", "90", "--translation", "100", "-200", "0",
+                   input=pts)
+    assert two.exit_code == 0 and two.stdout == three.stdout == "e,n\n100.0,-190.0\n90.0,-200.0\n"
+    code, _, err = run(capfd, "transform", "-", "--opk", "0", "0", "90", "--translation", "1",
+                       "2")
+    assert code == 2 and "TX TY TZ" in err
+    code, _, err = run(capfd, "transform", "-", "--angle", "90", "--translation", "1")
+    assert code == 2
