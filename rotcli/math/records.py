@@ -40,10 +40,6 @@ __all__ = ["angle_rows", "euler_form"]
 _ANGLES_IN, _ANGLES_OUT = frozenset({"units"}), frozenset({"units", "out_units"})
 
 
-def _identity(n: int) -> np.ndarray:
-    return np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-
-
 def _scaled(v: np.ndarray) -> np.ndarray:
     """Rows divided by their largest |component| (when finite and non-zero), so
     that norms of huge but finite vectors do not overflow."""
@@ -53,9 +49,19 @@ def _scaled(v: np.ndarray) -> np.ndarray:
 
 
 def angle_rows(values: np.ndarray, units: AngleUnit, what: str):
-    """Angles (n, k) → (radians, invalid, problem): non-finite, or too large for radians."""
+    """Angles (n, k) → (radians, invalid, problem): non-finite, or too large for radians.
+
+    Invalid rows come back as zeros, so no NaN reaches the math.
+
+    Examples
+    --------
+    >>> rad, bad, problem = angle_rows(np.array([[90.0], [1e308]]), AngleUnit.DEG, "angle")
+    >>> rad[:, 0].tolist() == [np.pi / 2, 0.0], bad.tolist(), problem(1).text()
+    (True, [False, True], 'angle: an angle is too large')
+    """
     finite = np.all(np.isfinite(values), axis=1)
-    rad = to_radians(values, units)
+    with np.errstate(over="ignore", invalid="ignore"):
+        rad = to_radians(values, units)
     invalid = ~np.all(np.isfinite(rad), axis=1)
 
     def problem(i: int) -> Problem:
@@ -221,6 +227,12 @@ def euler_form(arg: str) -> Form:
     """The form ``euler:ARG`` (a sequence such as ``ZYX``, or a preset).
 
     Raises ValueError for an unknown sequence.
+
+    Examples
+    --------
+    >>> f = euler_form("zxz")
+    >>> f.name, f.names(), f.encode(f.decode([[10.0, 20.0, 30.0]]).matrices)[0].round(9).tolist()
+    ('euler:zxz', ('a1', 'a2', 'a3'), [[10.0, 20.0, 30.0]])
     """
     seq = _eu.parse_sequence(arg)
     columns = _eu.PRESETS[arg][1] if arg in _eu.PRESETS else ("a1", "a2", "a3")
