@@ -83,7 +83,7 @@ def main() -> None:
         import distributed
 
         with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      dashboard_address=None, silence_logs=50) as cluster:
+                                      dashboard_address=":0", silence_logs=50) as cluster:
             address = cluster.scheduler_address
             show("--scheduler LocalCluster (2 workers)", timed(
                 rotcli + tiles + OPK + ["--out-dir", tmp + "/dask", "--scheduler", address]))

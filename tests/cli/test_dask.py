@@ -25,7 +25,7 @@ OPK = ("--opk", 1.2, -0.7, 35.5, "--translation", -500000, -4250000, 0)
 @pytest.fixture(scope="module")
 def scheduler():
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=50)
+                                       dashboard_address=":0", silence_logs=50)
     try:
         yield cluster.scheduler_address
     finally:
