@@ -191,7 +191,8 @@ def _read_xml(data: bytes, source: str, options: PoseOptions) -> Poses:
     def attr(key):
         return np.array([c["attrs"].get(key) for c in aligned], dtype=object)
 
-    poses = Poses.from_camera_to_world(rot, center, axes="cv", names=attr("label").tolist(),
+    poses = Poses.from_camera_to_world(rot, center, axes="cv", names=[c["attrs"].get("label") or c["attrs"].get("id", "")
+                                              for c in aligned],
                                        fields={"image_id": attr("id"), "camera": attr("sensor_id"),
                                                "line": lines}, meta=meta)
     return poses if keep.all() else poses.take(keep)
