@@ -1,7 +1,6 @@
 """Bundler ``bundle.out`` (v0.3).
 
-Definition (N. Snavely, *Bundler v0.4 User's Manual*, "Output format"; the
-same reading in kapture's bundler import)::
+Definition (N. Snavely, *Bundler v0.4 User's Manual*, "Output format")::
 
     # Bundle file v0.3
     <num_cameras> <num_points>
