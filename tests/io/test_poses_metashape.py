@@ -250,3 +250,22 @@ def test_nerfstudio_keeps_other_keys(tmp_path):
     path.write_text(json.dumps(doc, indent=1))
     with pytest.raises(DataError, match="last row must be 0 0 0 1"):
         rp.read_poses(path)
+
+
+def test_opensfm_as_kapture_reads_it(tmp_path):
+    """kapture's import_opensfm: PoseTransform(r=quaternion.from_rotation_vector(rotation),
+    t=translation) is the world→camera pose; its inverse's t is the camera centre."""
+    kapture = pytest.importorskip("kapture")
+    quaternion = pytest.importorskip("quaternion")
+    rng = np.random.default_rng(12)
+    shots = {f"s{k}.jpg": {"camera": "c", "rotation": rng.normal(size=3).tolist(),
+                           "translation": rng.normal(scale=20, size=3).tolist()} for k in range(4)}
+    path = tmp_path / "reconstruction.json"
+    path.write_text(json.dumps([{"cameras": {}, "shots": shots}]))
+    poses = rp.read_poses(path)
+    for k, shot in enumerate(shots.values()):
+        pose = kapture.PoseTransform(r=quaternion.from_rotation_vector(shot["rotation"]),
+                                     t=shot["translation"])
+        np.testing.assert_allclose(poses.center[k], pose.inverse().t_raw, atol=1e-12)
+        w2c = quaternion.as_rotation_matrix(pose.r)
+        np.testing.assert_allclose(poses.rotation[k], w2c.T @ D, atol=1e-14)
