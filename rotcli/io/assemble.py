@@ -14,7 +14,11 @@ import numpy as np
 
 from rotcli.io.numtext import PAD
 
-__all__ = ["assemble_rows", "gather"]
+__all__ = ["assemble_rows", "gather", "MAX_WINDOW"]
+
+#: Widest piece laid out as a matrix column block; wider ones use :func:`gather`
+#: (linear).  Bounds the cached masks to (MAX_WINDOW+1)×MAX_WINDOW bytes each.
+MAX_WINDOW = 256
 
 
 @functools.lru_cache(maxsize=64)
@@ -47,8 +51,8 @@ def assemble_rows(padded, sep, mats, kinds, cols_s, cols_l, L):
         else:
             widths.append(mats[kind][0].shape[1])
     total_w = sum(widths)
-    if total_w * n > 3 * L + 1024:
-        return None
+    if total_w * n > 3 * L + 1024 or max(widths) > MAX_WINDOW:
+        return None   # (a wide piece would need a (w+1)×w mask: 1.3 GB for a 36 KB field)
     big = np.empty((n, total_w), np.uint8)
     mask = np.empty((n, total_w), bool)
     if max(widths) > PAD:   # windows near the chunk end must not run off the buffer

@@ -54,7 +54,7 @@ import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.atomic import check_not_input, open_output
-from rotcli.io.layout import Layout, Reader, read_prologue
+from rotcli.io.layout import MAX_LINE, Layout, Reader, line_too_long, read_prologue
 from rotcli.io.lines import is_blank, is_comment
 from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, ColumnEdit,
                                PointFileOptions, RowResult, Summary, check_delimiter, open_source,
@@ -78,11 +78,14 @@ def _chunk_in_worker(data: bytes, first_line: int):
 
 
 
-def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE):
+def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE, *, first_line: int = 1,
+           source: str | None = None, max_line: int | None = None):
     """Cut ``buf`` plus the rest of ``reader`` into chunks of whole lines.
 
     A last line without a newline is a chunk of its own; a line longer than
-    ``size`` makes a longer chunk.
+    ``size`` makes a longer chunk, read in geometrically growing steps (linear
+    time); a line longer than ``max_line`` (default :data:`MAX_LINE`, 64 MiB)
+    is a DataError naming it (``first_line`` is the number of ``buf``'s first line).
 
     Examples
     --------
@@ -90,11 +93,17 @@ def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE):
     >>> list(chunks(Reader(io.BytesIO(b"c\\nd")), b"a\\nb\\n", 4))
     [b'a\\nb\\n', b'c\\n', b'd']
     """
+    limit = MAX_LINE if max_line is None else max_line
+    line = first_line
     want = size
     while True:
-        while len(buf) < want and not reader.eof:
-            data = reader.read(want - len(buf))
-            buf = buf + data if buf else data
+        if len(buf) < want and not reader.eof:
+            parts, have = [buf], len(buf)
+            while have < want and not reader.eof:
+                data = reader.read(want - have)
+                parts.append(data)
+                have += len(data)
+            buf = b"".join(parts)   # one copy per growth step
         if not buf:
             return
         cut = buf.rfind(b"\n", 0, max(want, size)) + 1
@@ -107,13 +116,17 @@ def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE):
                 yield buf[cut:]   # last line without a newline: its own (reference-path) chunk
             return
         if cut == 0:   # a line longer than the chunk
+            if len(buf) > limit:
+                raise line_too_long(source, line, limit)
             if reader.eof:
                 yield buf
                 return
-            want = len(buf) + size
+            want = min(max(2 * len(buf), len(buf) + size), limit + 1)
             continue
         want = size
-        yield buf[:cut]
+        chunk = buf[:cut]
+        line += chunk.count(b"\n")
+        yield chunk
         buf = buf[cut:]
 
 
@@ -178,7 +191,7 @@ class _Run:
             if self.progress is not None:
                 self.progress(consumed)
 
-        todo = chunks(reader, rest, self.chunk_size)
+        todo = chunks(reader, rest, self.chunk_size, first_line=lineno, source=self.name)
         # Read ahead before choosing threads or forked processes: a fork must
         # come before any thread starts, and is worth it only for big inputs.
         ahead = list(itertools.islice(todo, _PROCESSES_AFTER))

@@ -31,9 +31,13 @@ from rotcli.io.lines import Unterminated, is_blank, is_comment, resolve_columns,
 from rotcli.io.plan import EditPlan
 from rotcli.io.records import ColumnEdit, PointFileOptions, check_delimiter
 
-__all__ = ["Layout", "Prologue", "read_prologue", "Reader", "PROLOGUE"]
+__all__ = ["Layout", "Prologue", "read_prologue", "Reader", "PROLOGUE", "MAX_LINE",
+           "line_too_long"]
 
 PROLOGUE = 1 << 16   # bytes looked at for sniffing (the first data lines)
+#: Longest line read (bytes): a longer one is an error naming it (/dev/zero, a file
+#: without newlines), instead of minutes of reading and gigabytes of memory.
+MAX_LINE = 64 << 20
 _SAMPLE_LINES = 50
 _BOM = b"\xef\xbb\xbf"
 DECIMAL_COMMA_LIKE = re.compile(rb"[+-]?[0-9]*,[0-9]+")
@@ -81,6 +85,18 @@ class Layout:
         """The last field (0-based) a data line must have."""
         return max(list(self.columns) + [j for j, _ in self.extra])
 
+    @property
+    def max_fields(self) -> int | None:
+        """Most fields a data line may have: the header's count (None without a header).
+        A line with more (``P1,1,5,2,5,3,5`` under ``name,x,y,z``: decimal commas in a
+        comma file; ``P1,1,2,3,``) would be read with shifted columns."""
+        return len(self.header_names) if self.has_header and self.header_names else None
+
+    def too_many(self, nfields: int) -> str:
+        """The message of a line with more fields than the header."""
+        return (f"the line has {nfields} fields, the header {self.max_fields} "
+                "(a decimal comma or a stray delimiter?)")
+
     def missing(self, nfields: int):
         """Label of the first needed column beyond a line of ``nfields`` fields."""
         cols = list(zip(self.columns, self.labels)) + list(self.extra)
@@ -97,6 +113,37 @@ class Layout:
         if not self.options.skip_invalid:
             raise err
         return (line, f"skipped: {err}")
+
+
+def line_too_long(source, line, limit: int = MAX_LINE) -> DataError:
+    """The error of a line over the limit (no newline within ``limit`` bytes).
+
+    Examples
+    --------
+    >>> print(line_too_long("p.csv", 7))
+    p.csv:7: the line is longer than 64 MiB (no line end in 67108864 bytes): not a point file?
+    """
+    return DataError(f"the line is longer than {limit >> 20} MiB (no line end in {limit} "
+                     "bytes): not a point file?", source=source, line=line)
+
+
+def _grow(buf: bytes, reader: "Reader", source, line, start: int, limit: int) -> bytes:
+    """``buf`` with about as much again read (geometric growth: linear time), or the
+    error of a line (from ``start``) without an end within ``limit`` bytes."""
+    if len(buf) - start > limit:
+        raise line_too_long(source, line, limit)
+    return buf + reader.read(max(PROLOGUE, len(buf)))
+
+
+def _check_text(buf: bytes, name: str) -> None:
+    """UTF-16 (or binary) input is said so at once, not misread as one long line."""
+    if buf.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise DataError("UTF-16 text (it starts with a UTF-16 byte-order mark); rotcli reads "
+                        "UTF-8: convert it first, e.g. iconv -f UTF-16 -t UTF-8", source=name)
+    if len(buf) >= 2 and buf.count(0) * 4 >= len(buf):
+        raise DataError("a quarter or more of the first bytes are NUL: UTF-16 text without a "
+                        "byte-order mark, or not text; rotcli reads UTF-8 (iconv -f UTF-16 "
+                        "-t UTF-8)", source=name)
 
 
 class Reader:
@@ -153,7 +200,7 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
                   default_columns: Sequence[Sequence[str]], dims: Sequence[int],
                   numeric_fallback: bool = True,
                   extra_columns: Callable[[tuple[str, ...] | None], Sequence] | None = None,
-                  ) -> Prologue:
+                  max_line: int | None = None) -> Prologue:
     """Read up to the first data line and decide the :class:`Layout`.
 
     ``extra_columns(header_names)`` gives the (position, label) of other fields
@@ -162,10 +209,12 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
     buf = b""
     while len(buf) < PROLOGUE and not reader.eof:
         buf += reader.read(PROLOGUE)
+    _check_text(buf, name)
     pos, lineno, head = 0, 1, []
     if buf.startswith(_BOM):
         head.append(_BOM)
         pos = 3
+    limit = MAX_LINE if max_line is None else max_line
     while True:   # leading comment and blank lines
         while pos >= len(buf) and not reader.eof:
             buf += reader.read(PROLOGUE)
@@ -176,7 +225,9 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
             if e >= 0 or reader.eof:
                 end = e + 1 if e >= 0 else len(buf)
                 break
-            buf += reader.read(PROLOGUE)
+            buf = _grow(buf, reader, name, lineno, pos, limit)
+        if end - pos > limit:
+            raise line_too_long(name, lineno, limit)
         content = _content(buf[pos:end])
         if not (is_comment(content) or is_blank(content)):
             break
@@ -205,12 +256,18 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
 
     cand_fields = split(cand, cand_line)
     next_data = None
+    more = []
     if len(samples) > 1:
         next_data = (samples[1], split(samples[1], sample_lines[1]), sample_lines[1])
+        for c, ln in zip(samples[2:], sample_lines[2:]):
+            try:
+                more.append((c, split_line(c, delim)))
+            except Unterminated:   # that line's own error comes when it is read
+                pass
     has_header, sel, labels, hnames = resolve_columns(
         cand, cand_fields, next_data, header=options.header, columns=options.columns,
         default_columns=default_columns, dims=dims, decimal_comma=options.decimal_comma,
-        source=name, cand_line=cand_line, numeric_fallback=numeric_fallback)
+        source=name, cand_line=cand_line, numeric_fallback=numeric_fallback, more_data=more)
     if sel is not None and not 0 <= edit.context < len(sel):
         raise ValueError(f"ColumnEdit.context={edit.context} needs more than that many "
                          f"selected columns, got {len(sel)}")

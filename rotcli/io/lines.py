@@ -286,6 +286,7 @@ def resolve_columns(
     source: str,
     cand_line: int,
     numeric_fallback: bool = True,
+    more_data: Sequence[tuple[bytes, list]] = (),
 ) -> tuple[bool, list[int] | None, tuple[str, ...], list[str] | None]:
     """Decide header or not and which fields are the coordinates.
 
@@ -294,6 +295,13 @@ def resolve_columns(
     known yet (no data line to look at).  With ``numeric_fallback=False`` a
     file whose header names none of ``default_columns`` is an error instead of
     falling back to its first numeric columns.
+
+    Without ``columns`` or a header naming them, the coordinates are the first
+    field positions that hold a number on *any* sniffed data line (the
+    candidate, ``next_data`` and ``more_data``, the further sampled lines): one
+    row with an empty or text field must not shift the columns of every row
+    (it is a bad row instead).  That fallback takes the largest of ``dims``
+    only: 2-D points come from ``columns`` or an ``x,y`` header.
 
     Examples
     --------
@@ -360,11 +368,15 @@ def resolve_columns(
         wanted = " or ".join(",".join(cand) for cand in default_columns)
         raise DataError(f"found no header naming the {wanted} columns; choose the "
                         "columns with --columns (names or 1-based numbers)", source=source)
-    nums = numeric_positions(content, fields)
-    usable = [d for d in dims if d <= len(nums)]
-    if not usable:
-        raise DataError(f"need {dims_text()} numeric columns, found {len(nums)} "
+    found = set(numeric_positions(content, fields))
+    later = list(more_data) if header or next_data is None else [next_data[:2], *more_data]
+    for more_content, more_fields in later:
+        found.update(numeric_positions(more_content, more_fields))
+    nums = sorted(found)
+    if len(nums) < dims[-1]:
+        two_d = "; 2-D points" if 2 in dims and len(nums) >= 2 else ""
+        raise DataError(f"need {dims[-1]} numeric columns, found {len(nums)}{two_d} "
                         f"(choose them with --columns)", source=source, line=data_line)
-    out = nums[:usable[-1]]
+    out = nums[:dims[-1]]
     labels = tuple(names[j] if header and j < len(names) else str(j + 1) for j in out)
     return header, out, labels, (names if header else None)

@@ -62,6 +62,21 @@ class ReferenceRows(ChunkRows):
         return b"".join(out)
 
 
+#: Characters of a bad field shown in a message (then "…").
+SHOWN_CHARS = 80
+
+
+def shorten(text: str, limit: int = SHOWN_CHARS) -> str:
+    """At most ``limit`` characters of a field for a message.
+
+    Examples
+    --------
+    >>> shorten("1" * 100)[-3:], len(shorten("1" * 100))
+    ('11…', 81)
+    """
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
 class ReferencePath:
     """Line-by-line split and parse of any chunk (never declines one)."""
 
@@ -98,6 +113,9 @@ class ReferencePath:
             except Unterminated:
                 events.append(lay.fail("unterminated quoted field", line))
                 continue
+            if lay.max_fields is not None and len(fields) > lay.max_fields:
+                events.append(lay.fail(lay.too_many(len(fields)), line))
+                continue
             if len(fields) <= need:
                 events.append(lay.fail(f"missing (the line has {len(fields)} fields)", line,
                                        lay.missing(len(fields))))
@@ -121,12 +139,12 @@ class ReferencePath:
             try:
                 row.append(parse_number(content[f[2]:f[3]], dc))
             except OutOfRange:
-                shown = _shown(content[f[0]:f[1]])
+                shown = shorten(_shown(content[f[0]:f[1]]))
                 events.append(lay.fail(f"'{shown}' is out of the range of a 64-bit float",
                                        line, lay.labels[c]))
                 return None
             except ValueError:
-                shown = _shown(content[f[0]:f[1]])
+                shown = shorten(_shown(content[f[0]:f[1]]))
                 msg = f"cannot parse '{shown}' as a number"   # bad bytes shown as \xNN
                 if not dc and DECIMAL_COMMA_LIKE.fullmatch(content[f[2]:f[3]]):
                     msg += " (a decimal comma? use --decimal-comma)"

@@ -145,7 +145,7 @@ class NumpyPath:
                 if outside is None:
                     return None
                 is_delim &= outside
-            split = _split_regular(body, is_delim, need)
+            split = _split_regular(body, is_delim, need, lay.max_fields)
         else:
             split = None
         if split is not None:
@@ -153,7 +153,8 @@ class NumpyPath:
             regular = True
         else:
             regular = False
-            got = _split_irregular(body, padded, is_delim, need, lay.delimiter is None)
+            got = _split_irregular(body, padded, is_delim, need, lay.delimiter is None,
+                                   lay.max_fields)
             if got is None:
                 return None
             nl, dl, lsd, starts, ends = got
@@ -182,9 +183,10 @@ class NumpyPath:
                          first_line + dl, regular)
 
 
-def _split_irregular(body, padded, is_delim, need, whitespace):
+def _split_irregular(body, padded, is_delim, need, whitespace, most=None):
     """Lines of any kind (comments, blank lines, varying field counts): ``(nl, dl, lsd,
-    starts, ends)``, or None when a data line lacks a needed field or has leading spaces."""
+    starts, ends)``, or None when a data line lacks a needed field, has more than
+    ``most`` fields (the reference path reports it) or has leading spaces."""
     nl = np.flatnonzero(body == 10)
     ls = np.empty_like(nl)
     ls[0] = 0
@@ -203,7 +205,8 @@ def _split_irregular(body, padded, is_delim, need, whitespace):
         nf = np.searchsorted(fs, le) - c0
         dl = np.flatnonzero(~comment & (nf > 0))
         c0 = c0[dl]
-        if len(dl) and int(nf[dl].min()) <= need:
+        if len(dl) and (int(nf[dl].min()) <= need
+                        or most is not None and int(nf[dl].max()) > most):
             return None
         starts = {j: fs[c0 + j] for j in range(need + 1)}
         ends = {j: fe[c0 + j] for j in range(need + 1)}
@@ -216,7 +219,7 @@ def _split_irregular(body, padded, is_delim, need, whitespace):
         lsd, led = ls[dl], le[dl]
         c0 = np.searchsorted(dpos, lsd)
         nd = np.searchsorted(dpos, led) - c0
-        if len(dl) and int(nd.min()) < need:
+        if len(dl) and (int(nd.min()) < need or most is not None and int(nd.max()) >= most):
             return None
         top = max(len(dpos) - 1, 0)
         starts = {j: (lsd if j == 0 else dpos[c0 + (j - 1)] + 1) for j in range(need + 1)}
@@ -226,7 +229,7 @@ def _split_irregular(body, padded, is_delim, need, whitespace):
     return nl, dl, ls[dl], starts, ends
 
 
-def _split_regular(body: np.ndarray, is_delim: np.ndarray, need: int):
+def _split_regular(body: np.ndarray, is_delim: np.ndarray, need: int, most=None):
     """Delimited chunk where every line is a data line with the same field count.
 
     The delimiters (``is_delim``: not inside quotes) and newlines then form
@@ -235,7 +238,7 @@ def _split_regular(body: np.ndarray, is_delim: np.ndarray, need: int):
     """
     first_nl = int(np.argmax(body == 10))
     nfields = int(np.count_nonzero(is_delim[:first_nl])) + 1
-    if nfields <= need:
+    if nfields <= need or (most is not None and nfields > most):
         return None
     pos = np.flatnonzero(is_delim | (body == 10))
     if len(pos) % nfields:

@@ -165,7 +165,7 @@ def test_sigterm_and_sighup_remove_the_temporary_file(tmp_path, big, signum):
         if any(p.name.endswith(".tmp") for p in work.iterdir()):
             break
         time.sleep(0.005)
-    assert proc.poll() is None, "finished before the signal: make the file bigger"
+    assert proc.poll() is None, f"finished before the signal: {proc.stderr.read()!r}"
     proc.send_signal(signum)
     _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 128 + signum and b"Traceback" not in stderr
@@ -206,7 +206,7 @@ def test_workers_die_with_rotcli(big):
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=_env())
     proc.stdout.read(1 << 16)   # the workers are running by the first output
     children = _children(proc.pid)
-    assert children, "no worker processes were started"
+    assert children, f"no worker processes were started (rc {proc.poll()})"
     proc.kill()
     proc.wait(timeout=10)
     deadline = time.monotonic() + 10

@@ -241,7 +241,7 @@ def plane(alpha_deg):
 
 @pytest.fixture
 def plan_file(tmp_path):
-    return write_csv(tmp_path / "plan.csv", ["id", "E", "N"], PTS2, extra=lambda i: f"code{i}")
+    return write_csv(tmp_path / "plan.csv", ["id", "E", "N", "code"], PTS2, extra=lambda i: f"code{i}")
 
 
 def test_angle_on_2d_file(plan_file):

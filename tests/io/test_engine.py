@@ -107,7 +107,9 @@ def test_tsv_name_means_tab():
     assert out == b"P 9\t2.0\t3.0\t4.0\n" and s.skipped == 1
     assert msgs == ["skipped: P.TSV:2: column 2: missing (the line has 1 fields)"]
     out, s, *_ = run(data, tf=lambda v: v + 1, header=False, name="p.txt", skip_invalid=True)
-    assert out == b"P 10.0\t2.0\t3.0\t3\n7 9.0 10.0 11.0\n" and s.skipped == 0
+    # runs of spaces: fields 1-3 hold numbers on line 2, so they are the columns (issue 15
+    # item 2: never chosen from one row); line 1's 'P' there is a bad row
+    assert out == b"8.0 9.0 10.0 10\n" and s.skipped == 1
 
 
 def test_decimal_comma():
@@ -174,7 +176,10 @@ def test_defaults_two_d():
     assert s.n_columns_read == 2 and s.column_names == ("x", "y")
     out, s, *_ = both(b"id,x,y,z\nP,1,2,3\n", tf=ident, dims=(2, 3), precision=0)
     assert s.n_columns_read == 3
-    out, s, *_ = both(b"P 1 2\n", tf=ident, dims=(2, 3), precision=0)
+    # headerless, two numeric columns: 2-D only by -c (issue 15 item 2), never guessed
+    with pytest.raises(DataError, match="need 3 numeric columns, found 2; 2-D points"):
+        run(b"P 1 2\n", tf=ident, dims=(2, 3), precision=0)
+    out, s, *_ = both(b"P 1 2\n", tf=ident, dims=(2, 3), precision=0, columns=(2, 3))
     assert s.n_columns_read == 2
 
 
