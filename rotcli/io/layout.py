@@ -27,7 +27,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from rotcli.errors import DataError
-from rotcli.io.lines import Unterminated, is_blank, is_comment, resolve_columns, sniff_delimiter, split_line
+from rotcli.io.lines import (Unterminated, is_blank, is_comment, resolve_columns, sniff_delimiter,
+                             split_line)
+from rotcli.io.numtext import is_number
 from rotcli.io.plan import EditPlan
 from rotcli.io.records import ColumnEdit, PointFileOptions, check_delimiter
 
@@ -175,6 +177,40 @@ class Prologue:
     consumed: int
 
 
+def _comment_header(last_comment, delim, cand, cand_fields, decimal_comma):
+    """Column names in the last leading comment line (Metashape's ``# PhotoID, X, Y, Z,
+    …``): ``(synthetic header, its fields, separator)`` when that line has one name per
+    field of the first data line, the names are not numbers and that line holds some
+    number; else None."""
+    if last_comment is None:
+        return None
+    text = last_comment[1].lstrip(b"#").strip()
+    # names separated by the delimiter, ',', tab or ';' (never by spaces alone: prose)
+    for sep in ([delim] if delim else []) + [b",", b"\t", b";"]:
+        names = [n.strip() for n in text.split(sep)]
+        if len(names) == len(cand_fields) and all(names):
+            break
+    else:
+        return None
+    if any(is_number(n, decimal_comma) for n in names) or not any(
+            is_number(cand[f[2]:f[3]], decimal_comma) for f in cand_fields):
+        return None
+    joiner = delim if delim else b" "
+    synthetic = joiner.join(names)
+    shown_sep = (sep + b" ") if sep in (b",", b";") and sep + b" " in text else sep
+    return synthetic, split_line(synthetic, delim), shown_sep
+
+
+def _renamed_comment(content: bytes, chead, layout: Layout, edit: ColumnEdit) -> bytes:
+    """The comment header with the new column names (``convert``), in its own style."""
+    synthetic, fields, shown_sep = chead
+    new = [n.encode("utf-8") for n in edit.new_names]
+    edited = layout.plan.edit_line(synthetic, fields, new)
+    names = [edited[f[0]:f[1]] for f in split_line(edited, layout.delimiter)]
+    prefix = content[:len(content) - len(content.lstrip(b"#").lstrip())]
+    return prefix + shown_sep.join(names)
+
+
 def _delimiter_byte(options: PointFileOptions, name: str, samples) -> bytes | None:
     d = options.delimiter
     if d is None:
@@ -215,6 +251,7 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
         head.append(_BOM)
         pos = 3
     limit = MAX_LINE if max_line is None else max_line
+    last_comment = None   # (index in head, content, terminator) of the last comment line
     while True:   # leading comment and blank lines
         while pos >= len(buf) and not reader.eof:
             buf += reader.read(PROLOGUE)
@@ -231,6 +268,8 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
         content = _content(buf[pos:end])
         if not (is_comment(content) or is_blank(content)):
             break
+        if is_comment(content):
+            last_comment = (len(head), content, buf[pos + len(content):end])
         head.append(buf[pos:end])
         pos, lineno = end, lineno + 1
     cand, cand_pos, cand_end, cand_line = content, pos, end, lineno
@@ -264,6 +303,24 @@ def read_prologue(reader: Reader, name: str, options: PointFileOptions, edit: Co
                 more.append((c, split_line(c, delim)))
             except Unterminated:   # that line's own error comes when it is read
                 pass
+    chead = None if options.header is not None else _comment_header(
+        last_comment, delim, cand, cand_fields, options.decimal_comma)
+    if chead is not None:   # names in the last comment line, data from the first line on
+        has_header, sel, labels, hnames = resolve_columns(
+            chead[0], chead[1], (cand, cand_fields, cand_line), header=True,
+            columns=options.columns, default_columns=default_columns, dims=dims,
+            decimal_comma=options.decimal_comma, source=name, cand_line=cand_line - 1,
+            numeric_fallback=numeric_fallback, more_data=more)
+        if sel is not None:
+            layout = Layout(name, delim, options, False, tuple(hnames), tuple(sel),
+                            tuple(labels), edit)
+            if extra_columns is not None:
+                layout = Layout(name, delim, options, False, tuple(hnames), layout.columns,
+                                layout.labels, edit, tuple(extra_columns(tuple(hnames))))
+            if edit.mode != "inplace" and edit.new_names is not None:
+                at, content, term = last_comment
+                head[at] = _renamed_comment(content, chead, layout, edit) + term
+            return Prologue(layout, b"".join(head), buf[cand_pos:], cand_line, cand_pos)
     has_header, sel, labels, hnames = resolve_columns(
         cand, cand_fields, next_data, header=options.header, columns=options.columns,
         default_columns=default_columns, dims=dims, decimal_comma=options.decimal_comma,

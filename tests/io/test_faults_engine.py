@@ -126,3 +126,36 @@ def test_dev_zero_fails_at_once():
         pytest.skip("no /dev/zero")
     with pytest.raises(DataError, match="NUL"):
         process_points("/dev/zero", io.BytesIO(), lambda v: v)
+
+
+# ---------------------------------------------------------------- issue 10 item 5
+
+METASHAPE = (b"# Cameras (2)\n"
+             b"# PhotoID, X, Y, Z, Omega, Phi, Kappa\n"
+             b"A.JPG\t10.5\t20.5\t30.5\t1\t2\t3\n"
+             b"B.JPG\t11.5\t21.5\t31.5\t4\t5\t6\n")
+
+
+def test_comment_header_names_the_columns():
+    """Metashape's `# PhotoID, X, Y, Z, …` line: its names work for -c (and the defaults)."""
+    out, s, _ = _run(METASHAPE, columns=("omega", "Phi", "KAPPA"))
+    assert s.column_names == ("Omega", "Phi", "Kappa")
+    assert out.splitlines()[2] == b"A.JPG\t10.5\t20.5\t30.5\t2.0\t3.0\t4.0"
+    assert out.splitlines()[:2] == METASHAPE.splitlines()[:2]   # comments pass through
+    out, s, _ = _run(METASHAPE)                                  # X, Y, Z by default
+    assert s.column_names == ("X", "Y", "Z") and out.splitlines()[3].startswith(b"B.JPG\t12.5\t")
+
+
+def test_comment_header_rewritten_by_convert():
+    out = io.BytesIO()
+    process_points(io.BytesIO(METASHAPE), out, lambda v: np.c_[v, v[:, :1]],
+                   options=PointFileOptions(columns=("Omega", "Phi", "Kappa")),
+                   edit=ColumnEdit("replace", ("q0", "q1", "q2", "q3")))
+    lines = out.getvalue().splitlines()
+    assert lines[1] == b"# PhotoID, X, Y, Z, q0, q1, q2, q3"
+    assert lines[2] == b"A.JPG\t10.5\t20.5\t30.5\t1.0\t2.0\t3.0\t1.0"
+
+
+def test_a_comment_that_is_not_a_header_is_ignored():
+    out, s, _ = _run(b"# made by hand\n1 2 3\n4 5 6\n")
+    assert s.column_names == ("1", "2", "3") and out.endswith(b"5.0 6.0 7.0\n")
