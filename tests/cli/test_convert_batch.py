@@ -865,9 +865,10 @@ def test_unparseable_number_and_missing_columns(tmp_path, capsys):
     src = write_csv(tmp_path / "nh.csv", None, [["A", "1", "2", "3"]])
     code, out, err = run(capsys, "convert", src, "--from", "opk", "--to", "quat")
     assert code == 1 and out == "" and err.count("\n") == 1 and "-c" in err
+    # Metashape's comment header names Omega, Phi, Kappa (issue 10 item 5): no -c needed
     code, out, err = run(capsys, "convert", EXAMPLES / "metashape_opk.txt", "--from", "opk",
                          "--to", "quat")
-    assert code == 1 and out == "" and err.count("\n") == 1 and "-c" in err
+    assert code == 0 and out.splitlines()[1].startswith("# PhotoID, X, Y, Z, q0, q1, q2, q3, r11")
     # a named column that is not there
     src = write_csv(tmp_path / "n.csv", ["id", "omega", "phi", "kappa"], [["A", "1", "2", "3"]])
     code, out, err = run(capsys, "convert", src, "--from", "opk", "--to", "quat", "-c", "o,p,k")
@@ -949,9 +950,11 @@ def test_example_metashape_opk_txt(tmp_path):
     out_lines = result.stdout_bytes.split(b"\n")
     assert len(out_lines) == len(in_lines)
     cams = 0
+    # the comment header is rewritten with the new names (issue 10 item 5)
+    assert out_lines[1] == in_lines[1].replace(b"Omega, Phi, Kappa", b"q0, q1, q2, q3")
     for a, b in zip(in_lines, out_lines):
         if not a or a.startswith(b"#"):
-            assert a == b
+            assert a == b or a == in_lines[1]
             continue
         cams += 1
         fa, fb = a.split(b"\t"), b.split(b"\t")
