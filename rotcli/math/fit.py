@@ -117,6 +117,7 @@ __all__ = [
     "fit_similarity",
     "normalised_weights",
     "weighted_centre",
+    "unit_scale",
 ]
 
 #: A cloud is "coincident" when its RMS spread about the centroid is at most
@@ -270,7 +271,7 @@ def fit_similarity(source, target, *, weights=None, with_scale=True) -> Similari
     # Scale each centred cloud to unit size: second moments of coordinates
     # near 1e160 (or 1e-160) would overflow (underflow); R, s and the checks
     # are then the same at every magnitude (scale-equivariant).
-    kx, kX = _unit_scale(xc), _unit_scale(Xc)
+    kx, kX = unit_scale(xc), unit_scale(Xc)
     xc /= kx
     Xc /= kX
 
@@ -419,9 +420,15 @@ def weighted_centre(a: np.ndarray, p: np.ndarray | None) -> tuple[np.ndarray, np
     return mu + fix, c
 
 
-def _unit_scale(c: np.ndarray) -> float:
+def unit_scale(c: np.ndarray) -> float:
     """A power of two near the largest |coordinate| of a centred cloud (1 for an
-    all-zero one): dividing by it is exact and brings the cloud to unit size."""
+    all-zero one): dividing by it is exact and brings the cloud to unit size.
+
+    Examples
+    --------
+    >>> unit_scale(np.array([[3e160, -1.0]])) > 3e160, unit_scale(np.zeros((2, 3)))
+    (True, 1.0)
+    """
     big = float(np.max(np.abs(c)))
     if big == 0.0 or not np.isfinite(big):
         return 1.0

@@ -50,6 +50,7 @@ from rotcli.math.fit import (
     COINCIDENT_RTOL,
     check_finite,
     normalised_weights,
+    unit_scale,
     weighted_centre,
 )
 
@@ -140,9 +141,11 @@ def fit_plane_similarity(source, target, *, weights=None, with_scale=True) -> Pl
     mu_x, xc = weighted_centre(x, p)
     mu_X, Xc = weighted_centre(X, p)
     q = np.full(n, 1.0 / n) if p is None else p
-    z = xc[:, 0] + 1j * xc[:, 1]
-    Z = Xc[:, 0] + 1j * Xc[:, 1]
-    for name, c, mu in (("source", z, mu_x), ("target", Z, mu_X)):
+    # at unit size (powers of two, exact): squares of 1e160 would overflow
+    kx, kX = unit_scale(xc), unit_scale(Xc)
+    z = (xc[:, 0] + 1j * xc[:, 1]) / kx
+    Z = (Xc[:, 0] + 1j * Xc[:, 1]) / kX
+    for name, c, mu in (("source", z, mu_x / kx), ("target", Z, mu_X / kX)):
         spread = float(np.sqrt(q @ (c.real**2 + c.imag**2)))
         if spread <= COINCIDENT_RTOL * max(float(np.abs(mu).max()), 1e-300):
             raise DataError(f"{name} points are all coincident; a rotation cannot be determined")
@@ -153,13 +156,14 @@ def fit_plane_similarity(source, target, *, weights=None, with_scale=True) -> Pl
         raise DataError("source and target are not related by a similarity (their cross "
                         "term vanishes); the rotation is not determined (check the pairing)")
     alpha = float(np.angle(cross))
-    s = abs(cross) / var_x if with_scale else 1.0
+    s = abs(cross) / var_x * (kX / kx) if with_scale else 1.0
     c, si = np.cos(alpha), np.sin(alpha)
     R = np.array([[c, -si], [si, c]])
     T = mu_X - s * (R @ mu_x)
     resid = Xc - s * (xc @ R.T)
-    sq = np.einsum("ij,ij->i", resid, resid)
+    unit = resid / kX
+    sq = np.einsum("ij,ij->i", unit, unit)
     for a in (R, T, resid):
         a.setflags(write=False)
-    return PlaneFit(alpha, R, T, float(s), resid, float(np.sqrt(sq.mean())),
-                    float(np.sqrt(sq.max())), n)
+    return PlaneFit(alpha, R, T, float(s), resid, float(np.sqrt(sq.mean())) * kX,
+                    float(np.sqrt(sq.max())) * kX, n)

@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rotcli.math.fit import unit_scale
 from rotcli.math.opk import matrix_to_opk
 
 __all__ = ["FitStatistics", "OUTLIER_K", "similarity_statistics", "plane_statistics"]
@@ -163,23 +164,10 @@ def similarity_statistics(source, residuals, matrix, scale, *, weights=None, wit
     d = np.asarray(residuals, dtype=np.float64)
     # Work at unit size (powers of two, exact): sums of squares of coordinates
     # near 1e160 would overflow.  Source units / kx, target units / kX.
-    kx, kX = _unit(x - x.mean(axis=0)), _unit(d)
+    kx, kX = unit_scale(x - x.mean(axis=0)), unit_scale(d)
     st = _similarity_statistics(x / kx, d / kX, matrix, scale * kx / kX, weights, with_scale,
                                 outlier_k)
-    factors = np.array([kX] * 3 + [1.0] * 3 + ([kX / kx] if with_scale else []))
-    with np.errstate(over="ignore"):   # a variance of (1e157 m)² is not a float: inf
-        cov = st.covariance * np.outer(factors, factors)
-    return FitStatistics(st.redundancy, None if st.sigma0 is None else st.sigma0 * kX,
-                         st.names, st.std * factors, cov,
-                         st.rmse_horizontal * kX, st.rmse_vertical * kX, st.outlier_k,
-                         st.outliers)
-
-
-def _unit(a: np.ndarray) -> float:
-    big = float(np.max(np.abs(a))) if a.size else 0.0
-    if big == 0.0 or not np.isfinite(big):
-        return 1.0
-    return float(np.ldexp(1.0, int(np.frexp(big)[1])))
+    return _scaled_back(st, kx, kX, [kX] * 3 + [1.0] * 3 + ([kX / kx] if with_scale else []))
 
 
 def _similarity_statistics(x, d, matrix, scale, weights, with_scale, outlier_k):
@@ -233,6 +221,23 @@ def plane_statistics(source, residuals, angle, scale, *, weights=None, with_scal
     """
     x = np.asarray(source, dtype=np.float64)
     d = np.asarray(residuals, dtype=np.float64)
+    kx, kX = unit_scale(x - x.mean(axis=0)), unit_scale(d)   # unit size, as in 3-D
+    st = _plane_statistics(x / kx, d / kX, angle, scale * kx / kX, weights, with_scale,
+                           outlier_k)
+    return _scaled_back(st, kx, kX, [kX] * 2 + [1.0] + ([kX / kx] if with_scale else []))
+
+
+def _scaled_back(st: FitStatistics, kx: float, kX: float, factors) -> FitStatistics:
+    factors = np.asarray(factors, dtype=np.float64)
+    with np.errstate(over="ignore"):   # a variance of (1e157 m)² is not a float: inf
+        cov = st.covariance * np.outer(factors, factors)
+    return FitStatistics(st.redundancy, None if st.sigma0 is None else st.sigma0 * kX,
+                         st.names, st.std * factors, cov, st.rmse_horizontal * kX,
+                         None if st.rmse_vertical is None else st.rmse_vertical * kX,
+                         st.outlier_k, st.outliers)
+
+
+def _plane_statistics(x, d, angle, scale, weights, with_scale, outlier_k):
     n = len(x)
     w = _raw_weights(weights, n)
     c, s_ = np.cos(angle), np.sin(angle)

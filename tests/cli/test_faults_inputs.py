@@ -269,3 +269,24 @@ def test_fit_cli_at_1e160(tmp_path, capsys):
     assert 1e156 < float(values["rmse"][0]) < 1e158
     d = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=1, usecols=4)
     assert np.isfinite(d).all() and (d > 0).all()
+
+
+@pytest.mark.parametrize("k", [1e160, 1e-160])
+def test_plane_fit_is_scale_equivariant(k):
+    """The 2-D fit at 1e160 said "not related by a similarity"; its statistics, SVD failure."""
+    from rotcli.math.fit2d import fit_plane_similarity
+    from rotcli.math.fitstats import plane_statistics
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(9, 2))
+    a = np.radians(20)
+    X = 1.5 * x @ np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]).T + 7
+    X += rng.normal(scale=1e-3, size=x.shape)
+    base, big = fit_plane_similarity(x, X), fit_plane_similarity(x * k, X * k)
+    assert big.angle == pytest.approx(base.angle, abs=1e-12)
+    assert big.scale == pytest.approx(base.scale, rel=1e-12)
+    assert big.rmse / k == pytest.approx(base.rmse, rel=1e-9)
+    st0 = plane_statistics(x, base.residuals, base.angle, base.scale)
+    st = plane_statistics(x * k, big.residuals, big.angle, big.scale)
+    assert st.sigma0 / k == pytest.approx(st0.sigma0, rel=1e-9)
+    np.testing.assert_allclose(st.std[2:], st0.std[2:], rtol=1e-8)

@@ -499,4 +499,5 @@ def test_no_scipy_at_runtime():
 
 def test_all_exports():
     assert set(fit_module.__all__) == {"COINCIDENT_RTOL", "RANK_RTOL", "SimilarityFit", "fit_similarity",
-                                       "check_finite", "normalised_weights", "weighted_centre"}
+                                       "check_finite", "normalised_weights", "weighted_centre",
+                                       "unit_scale"}
