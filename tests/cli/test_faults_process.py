@@ -168,7 +168,7 @@ def test_sigterm_and_sighup_remove_the_temporary_file(tmp_path, big, signum):
     assert proc.poll() is None, f"finished before the signal: {proc.stderr.read()!r}"
     proc.send_signal(signum)
     _, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 128 + signum and b"Traceback" not in stderr
+    assert proc.returncode == 128 + signum and b"Traceback" not in stderr, stderr
     assert [p.name for p in work.iterdir()] == ["out.csv"] and out.read_text() == "old\n"
 
 
@@ -205,7 +205,7 @@ def test_workers_die_with_rotcli(big):
     proc = subprocess.Popen(_argv() + ["transform", str(src), "--opk", "1", "2", "3"],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=_env())
     proc.stdout.read(1 << 16)   # the workers are running by the first output
-    children = _children(proc.pid)
+    children = [(pid, _started(pid)) for pid in _children(proc.pid)]   # (pid, start time)
     assert children, f"no worker processes were started (rc {proc.poll()})"
     proc.kill()
     proc.wait(timeout=10)
@@ -213,7 +213,7 @@ def test_workers_die_with_rotcli(big):
     while time.monotonic() < deadline and any(_alive(c) for c in children):
         time.sleep(0.02)
     left = [c for c in children if _alive(c)]
-    for pid in left:   # do not leak them into the rest of the run
+    for pid, _ in left:   # do not leak them into the rest of the run
         os.kill(pid, signal.SIGKILL)
     assert not left
     # and the reader gets EOF (no worker holds the pipe)
@@ -246,9 +246,18 @@ def _children(pid: int) -> list[int]:
     return [int(c) for c in text.split()]
 
 
-def _alive(pid: int) -> bool:
+def _started(pid: int):
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _alive(child) -> bool:
+    """Whether that very process (not a later one with its pid) still runs."""
+    pid, started = child
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
         return False
-    return state != "Z"
+    return fields[0] != "Z" and fields[19] == started
