@@ -3,8 +3,8 @@
 Conventions
 -----------
 - Plain numbers are the shortest text that reads back to the same float
-  (Python's ``repr``); ``-0.0`` is written ``0.0``; ``--precision N`` gives N
-  decimals.
+  (Python's ``repr``); ``--precision N`` gives N decimals; never a negative
+  zero (:mod:`rotcli.numformat`, the rule of every writer).
 - rich is imported only when a table is drawn (stdout is a terminal), so
   pipelines never pay for it; data never carries colour codes.
 """
@@ -16,18 +16,15 @@ from typing import Iterable, Sequence
 
 import click
 
+from rotcli.numformat import format_float
+
 __all__ = ["format_number", "format_row", "stdout_is_terminal", "echo_rows", "print_table"]
 
 
 def format_number(value: float, precision: int | None = None) -> str:
-    """Shortest round-trip text (or N decimals) of one float; no negative zero."""
-    value = float(value) + 0.0  # −0.0 + 0.0 is +0.0
-    if precision is None:
-        return repr(value)
-    text = f"{value:.{precision}f}"
-    if text.startswith("-") and float(text) == 0:
-        text = text[1:]
-    return text
+    """Shortest round-trip text (or N decimals) of one float; no negative zero
+    (the one rule, :func:`rotcli.numformat.format_float`)."""
+    return format_float(value, precision)
 
 
 def format_row(values: Iterable[float], precision: int | None = None, sep: str = " ") -> str:

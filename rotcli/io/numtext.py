@@ -14,11 +14,13 @@ Conventions
   is correctly rounded (Clinger's fast path) and equals ``float()``.  Anything
   else (exponents, more digits, ``+``, inf/nan) goes through ``float()``.
 - Writing, lossless (``precision=None``): Python ``repr(float)``, the shortest
-  text that reads back to the same float (``-0.0``, ``nan``, ``inf``, ``-inf``,
+  text that reads back to the same float (``nan``, ``inf``, ``-inf``,
   ``1e+16`` and ``1e-05`` exactly as Python writes them).
 - Writing, ``precision=N``: exactly ``'%.Nf' % v`` -- the exact binary value
-  correctly rounded to N decimals, exact ties to even, ``-0.000`` for negative
-  values that round to zero, ``nan``/``inf``/``-inf`` as is.  Vectorised by
+  correctly rounded to N decimals, exact ties to even, ``nan``/``inf``/``-inf``
+  as is.
+- Never a negative zero (:mod:`rotcli.numformat`): ``-0.0`` is written
+  ``0.0``, ``-0.0001`` at 3 decimals ``0.000``.  Vectorised by
   rounding ``v * 10**N`` to an integer wherever that cannot differ from
   ``'%.Nf'`` (not near a tie, below 2**52); the rest uses ``'%.*f'``.
 - With ``decimal_comma`` the written separator is ``,``.
@@ -38,6 +40,8 @@ import re
 from collections.abc import Sequence
 
 import numpy as np
+
+from rotcli.numformat import format_float
 
 __all__ = ["parse_number", "parse_numbers", "format_numbers", "format_matrix", "format_python",
            "parse_spans", "unaligned_words", "is_number", "OutOfRange", "PAD"]
@@ -235,10 +239,14 @@ def parse_numbers(texts: Sequence[str | bytes], decimal_comma: bool = False) -> 
 
 
 def format_python(values: list[float], precision: int | None) -> list[str]:
-    if precision is None:
-        return list(map(repr, values))
-    fmt = f"%.{precision}f"
-    return [fmt % v for v in values]
+    """Python's own texts of ``values`` (``repr`` / ``'%.Nf'``), without negative zeros.
+
+    Examples
+    --------
+    >>> format_python([-0.0, 2.5, -0.0004], 3)
+    ['0.000', '2.500', '0.000']
+    """
+    return [format_float(v, precision) for v in values]
 
 
 # '0000'..'9999' as uint32 words (four ASCII digits each, little-endian)
@@ -267,7 +275,7 @@ def format_matrix(values: np.ndarray, precision: int | None = None,
 
 def _format_repr(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Right-aligned ``repr`` texts: an ``(n, width)`` byte matrix and the lengths."""
-    texts = list(map(repr, values.tolist()))
+    texts = list(map(repr, (values + 0.0).tolist()))   # -0.0 + 0.0 is 0.0
     lengths = np.fromiter(map(len, texts), np.int64, len(texts))
     width = int(lengths.max())
     m = np.zeros((len(texts), width), np.uint8)
@@ -288,7 +296,7 @@ def _format_fixed(values: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
         # of a .5 boundary: the product's error is below one ulp (<= a * 2**-52)
         fast = (a < 2.0**52) & (np.abs(frac - 0.5) > a * 9e-16 + 1e-300)
     r = np.rint(a, where=fast, out=np.zeros(n)).astype(np.int64)
-    neg = np.signbit(values)
+    neg = np.signbit(values) & ((r != 0) | ~fast)   # a value that rounds to 0 has no sign
     if p < 19:
         ip, fp = np.divmod(r, 10 ** p)
     else:
@@ -337,9 +345,9 @@ def format_numbers(values, precision: int | None = None, decimal_comma: bool = F
     Examples
     --------
     >>> format_numbers([0.1 + 0.2, -0.0, 2.675], precision=None)
-    ['0.30000000000000004', '-0.0', '2.675']
+    ['0.30000000000000004', '0.0', '2.675']
     >>> format_numbers([2.675, 0.0005, -0.0001], precision=3)
-    ['2.675', '0.001', '-0.000']
+    ['2.675', '0.001', '0.000']
     >>> format_numbers([12.5], precision=2, decimal_comma=True)
     ['12,50']
     """

@@ -243,9 +243,19 @@ def params_to_json(params: Params, units: AngleUnit | str = AngleUnit.DEG, *,
 
 
 def _compact(value) -> str:
+    value = _no_negative_zero(value)
     if isinstance(value, list) and value and isinstance(value[0], list):
         return "[" + ", ".join(json.dumps(row) for row in value) + "]"
     return json.dumps(value)
+
+
+def _no_negative_zero(value):
+    """Floats with -0.0 turned into 0.0 (no written number is a negative zero)."""
+    if isinstance(value, float):
+        return value + 0.0
+    if isinstance(value, list):
+        return [_no_negative_zero(v) for v in value]
+    return value
 
 
 def write_params(path: str | Path, params: Params, units: AngleUnit | str = AngleUnit.DEG, *,

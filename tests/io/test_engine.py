@@ -24,13 +24,15 @@ def run(data: bytes, tf=lambda v: v * 2, *, path="auto", chunk=1 << 18, edit=Col
 
 
 def both(data, **kw):
-    """Run on the fast and the reference path (and tiny chunks); all must agree."""
+    """Run on the default engine (compiled when built), the numpy path, the reference
+    path (and tiny chunks); all must agree."""
     fast = run(data, **kw)
+    vec = run(data, path="numpy", **kw)
     slow = run(data, path="slow", **kw)
     tiny = run(data, chunk=7, **kw)
-    assert fast[0] == slow[0] == tiny[0]
-    assert fast[2] == slow[2] == tiny[2]
-    assert fast[1] == slow[1] == tiny[1]
+    assert fast[0] == vec[0] == slow[0] == tiny[0]
+    assert fast[2] == vec[2] == slow[2] == tiny[2]
+    assert fast[1] == vec[1] == slow[1] == tiny[1]
     return fast
 
 
@@ -373,11 +375,17 @@ def test_whitespace_mode_quotes_and_string_indices():
     assert out == b'"Point 1"  1 2 3\n"P 2" 4 5 6\n' and s.column_names == ("2", "3", "4")
 
 
-def test_negative_zero_nan_inf_written_like_python():
+def test_nan_inf_written_like_python_and_never_a_negative_zero():
     out, *_ = both(b"1,2,3\n", tf=lambda v: np.array([[-0.0, np.nan, -np.inf]]), precision=2)
-    assert out == b"-0.00,nan,-inf\n"
+    assert out == b"0.00,nan,-inf\n"
     out, *_ = both(b"1,2,3\n", tf=lambda v: np.array([[-0.0, np.nan, np.inf]]))
-    assert out == b"-0.0,nan,inf\n"
+    assert out == b"0.0,nan,inf\n"
+    # values that round to zero lose their sign too; those that do not keep it
+    out, *_ = both(b"1,2,3\n", tf=lambda v: np.array([[-0.0001, -0.00049, -0.0006]]), precision=3)
+    assert out == b"0.000,0.000,-0.001\n"
+    out, *_ = both(b"1;2;3\n", tf=lambda v: np.array([[-0.0004, -1e-300, -5e-324]]), precision=3,
+                   delimiter=";", decimal_comma=True)
+    assert out == b"0,000;0,000;0,000\n"
 
 
 def test_big_chunks_fast_path_matches_reference():

@@ -9,6 +9,13 @@ from rotcli.errors import DataError
 from rotcli.io import ColumnEdit, PointFileOptions, format_numbers, parse_numbers, process_points
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
+
+
+def py_text(v, p=None):
+    """Python's own text (repr / '%.Nf'), without a negative zero: the written rule."""
+    t = repr(v) if p is None else "%.*f" % (p, v)
+    return t[1:] if t.startswith("-") and float(t) == 0 else t
+
 coords = st.floats(min_value=-1e7, max_value=1e7, allow_nan=False)
 
 
@@ -18,20 +25,20 @@ coords = st.floats(min_value=-1e7, max_value=1e7, allow_nan=False)
                 min_size=1, max_size=40),
        st.integers(0, 12))
 def test_precision_is_percent_f(values, p):
-    assert format_numbers(values, p) == ["%.*f" % (p, v) for v in values]
+    assert format_numbers(values, p) == [py_text(v, p) for v in values]
 
 
 def test_precision_ties():
     vals = [0.0005, 2.675, 0.125, 0.375, 2.5, 0.5, 1.5, -0.5, 1.0005, 1e15 + 0.5]
     for p in range(5):
-        assert format_numbers(vals, p) == ["%.*f" % (p, v) for v in vals]
+        assert format_numbers(vals, p) == [py_text(v, p) for v in vals]
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.one_of(finite, coords), min_size=1, max_size=40))
 def test_lossless_round_trip(values):
     texts = format_numbers(values)
-    assert texts == [repr(v) for v in values]
+    assert texts == [py_text(v) for v in values]
     assert [float(t) for t in texts] == values
 
 

@@ -86,15 +86,7 @@ def numbers(values, precision: int | None = None) -> list[str]:
     arr = np.asarray(values, dtype=np.float64).reshape(-1) + 0.0   # −0.0 + 0.0 is +0.0
     if precision is None:
         return list(map(repr, arr.tolist()))   # what format_numbers writes, without its matrix
-    if precision is not None:
-        # what '%.Nf' rounds to zero is written without its sign
-        tiny = (arr < 0) & (arr > -(10.0 ** -precision))
-        if tiny.any():
-            texts = format_numbers(arr, precision)
-            for i in np.flatnonzero(tiny).tolist():
-                if float(texts[i]) == 0.0:
-                    texts[i] = texts[i][1:]
-            return texts
+    # format_numbers writes no negative zero (the one rule, rotcli.numformat)
     return format_numbers(arr, precision)
 
 
