@@ -12,3 +12,11 @@ def test_ci_runs_the_readme_test_command():
     assert len(lines) == 2, "the Quickstart is exactly two commands"
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert lines[1] in ci
+
+
+def test_ci_runs_the_suite_on_both_engines_as_the_readme_says():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    numpy_run = "ROTCLI_ENGINE=numpy python -m pytest"
+    assert numpy_run in ci
+    assert f"`{numpy_run}`" in readme.split("## Point-file engine", 1)[1].split("\n## ", 1)[0]

@@ -3,6 +3,7 @@
 Printed (stdout, exit 0) by the group and by every command::
 
     rotcli 0.1.0
+    engine compiled (the C kernel, rotcli.io._kernel)
     Python 3.11.7
     numpy 2.4.6
     pyproj 3.7.2
@@ -20,7 +21,7 @@ import platform
 
 import click
 
-__all__ = ["version_lines", "version_option"]
+__all__ = ["version_lines", "version_option", "engine_line"]
 
 
 def version_lines() -> list[str]:
@@ -29,14 +30,14 @@ def version_lines() -> list[str]:
     Examples
     --------
     >>> lines = version_lines()
-    >>> lines[0].startswith("rotcli "), lines[1].startswith("Python "), lines[2].startswith("numpy ")
+    >>> lines[0].startswith("rotcli "), lines[1].startswith("engine "), lines[2].startswith("Python ")
     (True, True, True)
     """
     import numpy
 
     from rotcli import __version__
 
-    lines = [f"rotcli {__version__}", f"Python {platform.python_version()}",
+    lines = [f"rotcli {__version__}", engine_line(), f"Python {platform.python_version()}",
              f"numpy {numpy.__version__}"]
     try:
         from rotcli.geodesy import proj_versions
@@ -45,6 +46,22 @@ def version_lines() -> list[str]:
     else:
         lines += [f"{name} {text}" for name, text in proj_versions()]
     return lines
+
+
+def engine_line() -> str:
+    """Which point-file engine is in use (:func:`rotcli.io.compiled.engine_name`) and why.
+
+    Examples
+    --------
+    >>> engine_line().split()[1] in ("compiled", "numpy")
+    True
+    """
+    from rotcli.io.compiled import engine_name, kernel_available
+
+    engine = engine_name()
+    why = ("the C kernel, rotcli.io._kernel" if engine == "compiled" else
+           "forced by ROTCLI_ENGINE=numpy" if kernel_available() else "the C kernel is not built")
+    return f"engine {engine} ({why})"
 
 
 def _print_version(ctx: click.Context, param, value) -> None:
@@ -59,4 +76,4 @@ def version_option(func):
     return click.option("--version", is_flag=True, expose_value=False, is_eager=True,
                         callback=_print_version,
                         help="Show the versions of rotcli, Python, numpy, pyproj and PROJ, "
-                             "and exit.")(func)
+                             "the point-file engine in use, and exit.")(func)

@@ -8,10 +8,12 @@ Conventions
   and handed to the *sink* (:mod:`rotcli.io.sink`), whose output is written in
   file order.  Two worker threads process consecutive chunks (at most three in
   flight); reading, writing, ``report`` and ``PointSink.emit`` stay in the
-  calling thread.  With ``processes=True`` (the CLI, numpy engine) and more
+  calling thread.  With ``processes=True`` (the CLI) on the numpy engine and more
   than 4 MiB of input, the workers are instead processes forked from this one,
   because ``repr`` and much of numpy's line work hold the GIL.
-- Paths, tried in order, all giving identical bytes: the numpy path
+- Paths, tried in order, all giving identical bytes: the compiled path
+  (:mod:`rotcli.io.compiled`, the C kernel, when built and not disabled by
+  ``ROTCLI_ENGINE=numpy``), the numpy path
   (:mod:`rotcli.io.vectorized`) for the common chunk, and the per-line
   reference path (:mod:`rotcli.io.reference`), which takes every chunk and
   produces the precise error messages.  ``_path="slow"`` forces the reference
@@ -53,6 +55,7 @@ from typing import Literal
 import numpy as np
 
 from rotcli.errors import DataError
+from rotcli.io.compiled import CompiledPath, engine_name
 from rotcli.io.atomic import check_not_input, open_output
 from rotcli.io.layout import MAX_LINE, Layout, Reader, line_too_long, read_prologue
 from rotcli.io.lines import is_blank, is_comment
@@ -131,8 +134,14 @@ def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE, *, first_line: in
 
 
 def engine_paths(layout: Layout, path: str = "auto") -> list:
-    """The paths tried on each chunk, fastest first; the reference path is last."""
+    """The paths tried on each chunk, fastest first; the reference path is last.
+
+    ``path``: ``"auto"`` (the compiled path when :func:`engine_name` is
+    ``"compiled"``), ``"numpy"`` (no compiled path) or ``"slow"`` (reference only).
+    """
     paths = []
+    if path == "auto" and engine_name() == "compiled":
+        paths.append(CompiledPath(layout))
     if path != "slow":
         paths.append(NumpyPath(layout))
     return paths + [ReferencePath(layout)]
@@ -318,8 +327,10 @@ def run_points(
                 on_columns(lay.k, labels)
             if progress is not None:
                 progress(pro.consumed)
-            run = _Run(name, sink, engine_paths(lay, _path), report, progress, stats, _workers,
-                       _chunk_size, processes)
+            paths = engine_paths(lay, _path)
+            # the kernel works without the GIL: threads suffice, no fork
+            fork = processes and not isinstance(paths[0], CompiledPath)
+            run = _Run(name, sink, paths, report, progress, stats, _workers, _chunk_size, fork)
             rows, skipped, warned = run.stream(reader, pro.rest, pro.lineno, out, pro.head,
                                                pro.consumed)
             return Summary(rows, skipped, warned, lay.k, labels)
