@@ -574,12 +574,12 @@ def test_sigint_leaves_no_partial_output(tmp_path, big_file, existing):
     work.mkdir()
     src = work / "big.csv"
     # a bigger file, so that the process is surely still running when interrupted
-    # (the compiled engine does the 1 M rows of five copies in about 0.3 s)
+    # (the compiled engine does 1 M lossless rows in well under a second)
     with open(src, "wb") as fh:
         blob = big_file.read_bytes()
         fh.write(blob)
         body = blob.split(b"\n", 1)[1]
-        for _ in range(24):
+        for _ in range(9):
             fh.write(body)
     out = work / "out.csv"
     if existing:
