@@ -249,7 +249,14 @@ class _Run:
                 from rotcli.io.workers import fork_pool
 
                 _FORKED = self   # what the forked workers run (they inherit this process)
-                pool = fork_pool(min(cores, 2), self.name)   # started, or a DataError
+                # A Ctrl-C arriving during a fork lands in an at-fork callback, where
+                # Python ignores it (the run went on, exit 0): hold it until the workers
+                # are forked (they ignore SIGINT anyway).
+                held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+                try:
+                    pool = fork_pool(min(cores, 2), self.name)   # started, or a DataError
+                finally:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, held)
                 return pool, lambda chunk, line: pool.submit(_chunk_in_worker, chunk, line), 4
         pool = ThreadPoolExecutor(max_workers=max(self.workers, 1))
         return pool, lambda chunk, line: pool.submit(self.chunk, chunk, line), 3
