@@ -20,6 +20,12 @@ from rotcli.io.compiled import engine_name, kernel_available
 needs_kernel = pytest.mark.skipif(not kernel_available(), reason="C kernel not built")
 
 
+@pytest.fixture(autouse=True)
+def kernel_engine(monkeypatch):
+    """These tests are about the kernel: use it even in CI's ROTCLI_ENGINE=numpy run."""
+    monkeypatch.setenv("ROTCLI_ENGINE", "compiled")
+
+
 def py_text(v, p=None):
     """Python's own text, without a negative zero (the written rule)."""
     t = repr(v) if p is None else "%.*f" % (p, v)
