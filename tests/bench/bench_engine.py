@@ -1,18 +1,25 @@
-"""Benchmark of the point-file engine against PROJ's cct, numpy and polars.
+"""Benchmark of the point-file engine against polars (lazy), PROJ's cct and numpy.
 
-Run:  python tests/bench/bench_engine.py [--big] [--rows N]
-
-The first row times the real command, start-up included:
-``rotcli transform pts.csv --opk 1.2 -0.7 35.5 --translation -500000 -4250000 0
---precision 3 -o out.csv``; the row "rotcli" is the engine alone, in-process.
+Run:  python tests/bench/bench_engine.py [--big] [--rows N ...] [--repeat R]
 
 Generates ``id,x,y,z`` files (x ~ U(480000, 520000), y ~ U(4.2e6, 4.3e6),
-z ~ U(0, 500), 3 decimals) with 1 M rows (and 10 M with ``--big``), applies
+z ~ U(0, 500), 3 decimals) with 1 M rows (and 10 M with ``--big``) and applies
 the forward affine ``X = T + R·x`` with ``R = R_x(1.2°)·R_y(-0.7°)·R_z(35.5°)``
-and ``T = (-500000, -4250000, 0)``, written with 3 decimals.  Every measured
-run is a child process; its peak RSS comes from ``os.wait4``.  Prints M points/s
-and peak MB side by side, checks rotcli's numbers against cct's, and a profile
-of where rotcli's time goes.  Not a pytest file (no ``test_`` prefix).
+and ``T = (-500000, -4250000, 0)``.  Every measured run is a child process,
+wall clock including its start-up, best of R (default 1) runs; peak RSS from
+``os.wait4``.  Jobs, each side by side with its baseline in the same run:
+
+- ``--precision 6``: ``rotcli transform pts.csv --opk 1.2 -0.7 35.5 --translation
+  -500000 -4250000 0 --precision 6 -o out.csv`` (compiled engine, then
+  ``ROTCLI_ENGINE=numpy``) against polars lazy (``scan_csv`` → ``with_columns``
+  → ``sink_csv(float_precision=6)``, the same products and sums);
+- lossless (no ``--precision``) against polars lazy with its default float output;
+- ``--precision 3`` against ``cct -d 3 +proj=affine …`` and numpy
+  ``loadtxt``/``savetxt`` (1 M only unless ``--numpy-big``).
+
+Checks: rotcli's compiled and numpy engines write the same bytes; rotcli's
+numbers agree with cct's (3 decimals) and polars' (6 decimals) within the last
+decimal (they round their own floats).  Not a pytest file (no ``test_`` prefix).
 """
 
 from __future__ import annotations
@@ -214,10 +221,82 @@ def profile(src: str, dst: str) -> list[tuple[str, float]]:
     return [(k, v) for k, v in times.items()] + [("total", total)]
 
 
+POLARS_LAZY = """
+import polars as pl
+x, y, z = pl.col("x"), pl.col("y"), pl.col("z")
+cols = {}
+for i, name in enumerate("xyz"):
+    r = R[i].tolist()
+    cols[name] = ((x * r[0] + y * r[1]) + z * r[2]) + float(T[i])
+lf = pl.scan_csv(src).with_columns(**cols)
+if PRECISION is None:
+    lf.sink_csv(dst)
+else:
+    lf.sink_csv(dst, float_precision=PRECISION)
+"""
+
+
+def cli_argv(src: str, dst: str, precision: int | None) -> list[str]:
+    rotcli = shutil.which("rotcli") or "rotcli"
+    argv = [rotcli, "transform", src, "--opk", "1.2", "-0.7", "35.5", "--translation",
+            "-500000", "-4250000", "0", "-o", dst]
+    return argv + (["--precision", str(precision)] if precision is not None else [])
+
+
+def best(fn, repeat: int):
+    runs = [fn() for _ in range(repeat)]
+    return min(runs, key=lambda r: r[0])
+
+
+def timed_child(argv, env=None) -> tuple[float, float]:
+    """(wall seconds incl. start-up, peak RSS MB) of one child."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    err = proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    secs = time.perf_counter() - t0
+    if os.waitstatus_to_exitcode(status):
+        raise RuntimeError(f"{argv[:3]} failed: {err.decode()[-2000:]}")
+    return secs, usage.ru_maxrss / 1024
+
+
+def polars_child(src: str, dst: str, precision: int | None) -> tuple[float, float]:
+    script = CHILD_PRELUDE.replace("t0 = time.perf_counter()\n", "") + \
+        f"PRECISION = {precision!r}\n" + POLARS_LAZY
+    return timed_child([sys.executable, "-c", script, src, dst])
+
+
+def compare_columns(a_path: str, b_path: str) -> tuple[int, int, float]:
+    """(values, texts that differ, max |difference|) of the x,y,z of two CSV outputs."""
+    differ = total = 0
+    worst = 0.0
+    with open(a_path) as f, open(b_path) as g:
+        next(f), next(g)
+        for a, b in zip(f, g):
+            for u, v in zip(a.rstrip("\n").split(",")[1:4], b.rstrip("\n").split(",")[1:4]):
+                total += 1
+                if u != v:
+                    differ += 1
+                    worst = max(worst, abs(float(u) - float(v)))
+    return total, differ, worst
+
+
+def same_bytes(a: str, b: str) -> bool:
+    with open(a, "rb") as f, open(b, "rb") as g:
+        while True:
+            x, y = f.read(1 << 20), g.read(1 << 20)
+            if x != y:
+                return False
+            if not x:
+                return True
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--big", action="store_true", help="also 10 M points")
     ap.add_argument("--rows", type=int, nargs="*", help="row counts (default 1e6 [1e7])")
+    ap.add_argument("--repeat", type=int, default=1, help="runs per job (best is kept)")
+    ap.add_argument("--numpy-big", action="store_true", help="numpy loadtxt/savetxt at 10 M too")
     ap.add_argument("--keep", help="directory for the files (default: a temporary one)")
     ap.add_argument("--generate", nargs=3, metavar=("CSV", "XYZ", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--profile", nargs=2, metavar=("CSV", "OUT"), help=argparse.SUPPRESS)
@@ -239,6 +318,10 @@ def main() -> None:
         have_polars = True
     except ImportError:
         have_polars = False
+    numpy_env = dict(os.environ, ROTCLI_ENGINE="numpy")
+    engine = subprocess.run([shutil.which("rotcli") or "rotcli", "--version"], capture_output=True,
+                            text=True).stdout.splitlines()[1]
+    print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat}")
     try:
         for n in sizes:
             src = os.path.join(tmp, f"pts{n}.csv")
@@ -250,47 +333,51 @@ def main() -> None:
                 subprocess.run([sys.executable, __file__, "--generate", src, ws, str(n)], check=True)
             mb = os.path.getsize(src) / 1e6
             print(f"\n== {n:,} points ({mb:.0f} MB) ==")
-            print(f"{'tool':24s} {'M points/s':>10s} {'seconds':>8s} {'peak MB':>8s}")
-            rot_out = os.path.join(tmp, "out_rotcli.csv")
-            results = {}
-            # The real command, wall clock including start-up: what a user runs.
-            cli = [sys.executable, "-m", "rotcli", "transform", src, "--opk", "1.2", "-0.7",
-                   "35.5", "--translation", "-500000", "-4250000", "0", "--precision", "3",
-                   "-o", rot_out]
-            secs, rss, _ = run_child(cli)
-            results["rotcli transform (CLI)"] = (secs, rss)
-            print(f"{'rotcli transform (CLI)':24s} {n / secs / 1e6:10.2f} {secs:8.2f} {rss:8.0f}",
-                  flush=True)
-            cli_out = rot_out + ".cli"
-            os.replace(rot_out, cli_out)
-            for name, code in CHILDREN.items():
-                if name == "polars" and not have_polars:
-                    continue
-                dst = rot_out if name == "rotcli" else os.path.join(tmp, "out_other.csv")
-                secs, rss = python_child(code, src, dst)
-                results[name] = (secs, rss)
-                print(f"{name:24s} {n / secs / 1e6:10.2f} {secs:8.2f} {rss:8.0f}", flush=True)
+            print(f"{'job':44s} {'M pts/s':>8s} {'seconds':>8s} {'peak MB':>8s} {'ratio':>7s}")
+            out = {k: os.path.join(tmp, f"out_{k}.csv") for k in
+                   ("c6", "n6", "p6", "cl", "nl", "pl", "c3", "cct", "np3")}
+
+            def row(label, secs_rss, base=None):
+                secs, rss = secs_rss
+                ratio = f"{base / secs:6.2f}x" if base else ""
+                print(f"{label:44s} {n / secs / 1e6:8.2f} {secs:8.2f} {rss:8.0f} {ratio:>7s}",
+                      flush=True)
+                return secs
+
+            for prec, tag in ((6, "6"), (None, "l")):
+                what = f"--precision {prec}" if prec is not None else "lossless"
+                base = None
+                if have_polars:
+                    base = row(f"polars lazy ({'float_precision=6' if prec else 'default floats'})",
+                               best(lambda: polars_child(src, out["p" + tag], prec), args.repeat))
+                row(f"rotcli transform {what} (compiled)",
+                    best(lambda: timed_child(cli_argv(src, out["c" + tag], prec)), args.repeat), base)
+                row(f"rotcli transform {what} (numpy engine)",
+                    best(lambda: timed_child(cli_argv(src, out["n" + tag], prec), numpy_env),
+                         args.repeat), base)
+                assert same_bytes(out["c" + tag], out["n" + tag]), "the engines disagree"
+                if have_polars and prec is not None:
+                    total, differ, worst = compare_columns(out["c" + tag], out["p" + tag])
+                    print(f"  rotcli vs polars: {total:,} values, {differ:,} texts differ "
+                          f"(max |diff| {worst:.2g})")
+                    assert worst <= 1.0001e-6, "rotcli and polars disagree beyond the last decimal"
+            base = None
             if have_cct:
-                cct_out = os.path.join(tmp, "out_cct.txt")
-                secs, rss = cct_child(ws, cct_out)
-                print(f"{'cct (PROJ)':24s} {n / secs / 1e6:10.2f} {secs:8.2f} {rss:8.0f}", flush=True)
-                for label, path in (("rotcli (engine)", rot_out), ("rotcli transform (CLI)", cli_out)):
-                    total, differ, worst = compare_with_cct(path, cct_out)
-                    print(f"{label} vs cct: {total:,} values, {differ:,} texts differ "
-                          f"(max |diff| {worst:.3f}; cct rounds its own float result)")
-                    assert worst <= 0.0010001, "rotcli and cct disagree beyond the last decimal"
-            # The CLI builds R with rotcli's own opk_to_matrix, the engine row with
-            # this script's R: a last-bit difference in R may flip a 3-decimal tie.
-            total, differ, worst = compare_texts(rot_out, cli_out)
-            print(f"rotcli transform (CLI) vs engine: {total:,} values, {differ:,} texts differ "
-                  f"(max |diff| {worst:.3f})")
-            assert worst <= 0.0010001, "the CLI and the engine disagree beyond the last decimal"
-            os.remove(rot_out)
-            os.remove(cli_out)
-            print(f"\nprofile of rotcli, {n:,} points, one thread (wall seconds):")
-            # in a child too: this process must stay small (see generate above)
-            subprocess.run([sys.executable, __file__, "--profile", src,
-                            os.path.join(tmp, "out_prof.csv")], check=True)
+                base = row("cct -d 3 (PROJ)", best(lambda: cct_child(ws, out["cct"]), args.repeat))
+            c3 = row("rotcli transform --precision 3 (compiled)",
+                     best(lambda: timed_child(cli_argv(src, out["c3"], 3)), args.repeat), base)
+            if have_cct:
+                total, differ, worst = compare_with_cct(out["c3"], out["cct"])
+                print(f"  rotcli vs cct: {total:,} values, {differ:,} texts differ "
+                      f"(max |diff| {worst:.3f}; cct rounds its own float result)")
+                assert worst <= 0.0010001, "rotcli and cct disagree beyond the last decimal"
+            if n <= 1_000_000 or args.numpy_big:
+                secs, rss = python_child(CHILDREN["numpy loadtxt/savetxt"], src, out["np3"])
+                print(f"{'numpy loadtxt/savetxt %.3f (in-process time)':44s} {n / secs / 1e6:8.2f} "
+                      f"{secs:8.2f} {rss:8.0f} {secs / c3:6.2f}x")
+            for path in out.values():
+                if os.path.exists(path):
+                    os.remove(path)
     finally:
         if not args.keep:
             shutil.rmtree(tmp, ignore_errors=True)
