@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
