@@ -202,8 +202,10 @@ def test_ctrl_c_from_the_first_line(tmp_path, module):
 def test_workers_die_with_rotcli(big):
     """After `kill -9` of rotcli its forked workers stayed (and held the output pipe open)."""
     src = big
+    # forked workers belong to the numpy engine (the compiled one runs chunks on threads)
     proc = subprocess.Popen(_argv() + ["transform", str(src), "--opk", "1", "2", "3"],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=_env())
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                            env=_env(ROTCLI_ENGINE="numpy"))
     proc.stdout.read(1 << 16)   # the workers are running by the first output
     children = [(pid, _started(pid)) for pid in _children(proc.pid)]   # (pid, start time)
     assert children, f"no worker processes were started (rc {proc.poll()})"
@@ -231,7 +233,8 @@ def test_a_worker_that_cannot_start_is_an_error(tmp_path, big):
 
     proc = subprocess.run(_argv() + ["transform", str(src), "--opk", "1", "2", "3", "-o",
                                      str(tmp_path / "out.csv")], preexec_fn=few_files,
-                          capture_output=True, text=True, timeout=60, env=_env())
+                          capture_output=True, text=True, timeout=60,
+                          env=_env(ROTCLI_ENGINE="numpy"))   # the engine that forks workers
     assert proc.returncode == 1, proc.stderr
     assert proc.stderr == (f"rotcli: error: {src}: cannot start a worker process: "
                            "Too many open files\n")
