@@ -324,7 +324,8 @@ static int format_value(double v, int precision, char *slot) {
 
 typedef struct { Py_ssize_t row, col, a, b; } Later;
 
-/* parse(data, delim, decimal_comma, columns, need, cuts, values, lines, bounds) -> n or -1
+/* parse(data, delim, decimal_comma, columns, need, max_fields, cuts, values, lines, bounds)
+ *   -> n or -1 (max_fields: most fields a data line may have, -1 for no limit)
  *
  * delim: byte value, or -1 for runs of spaces/tabs.  columns: the k coordinate
  * field positions.  cuts: field cuts 4*j + edge (edge 0/1 raw start/end, 2/3
@@ -334,9 +335,9 @@ typedef struct { Py_ssize_t row, col, a, b; } Later;
  * n data rows. */
 static PyObject *k_parse(PyObject *self, PyObject *args) {
     Py_buffer data, colb, cutb, valb, lineb, boundb;
-    int delim, dc, need;
-    if (!PyArg_ParseTuple(args, "y*iiy*iy*w*w*w*", &data, &delim, &dc, &colb, &need, &cutb,
-                          &valb, &lineb, &boundb))
+    int delim, dc, need, max_fields;
+    if (!PyArg_ParseTuple(args, "y*iiy*iiy*w*w*w*", &data, &delim, &dc, &colb, &need,
+                          &max_fields, &cutb, &valb, &lineb, &boundb))
         return NULL;
     const char *buf = data.buf;
     Py_ssize_t L = data.len;
@@ -399,6 +400,18 @@ static PyObject *k_parse(PyObject *self, PyObject *args) {
             }
         }
         if (j <= need || n >= nmax) { declined = 1; break; }   /* a missing field */
+        if (max_fields >= 0) {   /* more fields than the header: the reference path says so */
+            int nf = 0;
+            if (delim < 0) {
+                for (Py_ssize_t p = ls; p < le; p++)
+                    if (buf[p] != ' ' && buf[p] != '\t' && (p == ls || buf[p - 1] == ' ' || buf[p - 1] == '\t'))
+                        nf++;
+            } else {
+                nf = 1;
+                for (Py_ssize_t p = ls; p < le; p++) nf += buf[p] == (char)delim;
+            }
+            if (nf > max_fields) { declined = 1; break; }
+        }
         for (int c = 0; c < k; c++) {
             int64_t a = f[4 * cols[c] + 2], b = f[4 * cols[c] + 3];
             int r = parse_number(buf + a, buf + b, dsep, &values[n * k + c]);

@@ -127,8 +127,9 @@ class CompiledPath:
         lines = np.empty(nmax, np.int64)
         bounds = np.empty((nmax, 2 + len(self.cuts)), np.int64)
         delim = -1 if lay.delimiter is None else lay.delimiter[0]
+        most = lay.max_fields
         n = _kernel.parse(data, delim, int(lay.options.decimal_comma), self._columns, lay.need,
-                          self._cuts, values, lines, bounds)
+                          -1 if most is None else int(most), self._cuts, values, lines, bounds)
         if n < 0:
             return None
         return CompiledRows(self, data, values[:n], lines[:n] + first_line, bounds[:n])
