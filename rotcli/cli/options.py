@@ -21,6 +21,7 @@ import click
 
 from rotcli.cli.orientation import (
     ORIENTATION_OPTIONS,
+    compose_options,
     given_orientations,
     orientation_from_options,
     orientation_options,
@@ -54,20 +55,12 @@ __all__ = [
 POINT_FORMAT_OPTIONS = ("delimiter", "header", "columns", "decimal_comma", "skip_invalid")
 
 
-def _compose(*decorators):
-    def apply(func):
-        for decorator in reversed(decorators):
-            func = decorator(func)
-        return func
-    return apply
-
-
 def common_options(func):
     """``--version`` and ``--debug`` on every command (``--debug`` is read from the
     command line by :func:`rotcli.cli.main.main`, before click runs)."""
     from rotcli.cli.version import version_option
 
-    return _compose(
+    return compose_options(
         version_option,
         click.option("--debug", is_flag=True, expose_value=False,
                      help="Show a Python traceback on errors."),
@@ -77,7 +70,7 @@ def common_options(func):
 def operation_options(func):
     """``--allow-ballpark`` and ``--show-operation``, for commands that write points moved
     between CRSs (``reproject``, ``enu``); see :mod:`rotcli.cli.crsops`."""
-    return _compose(
+    return compose_options(
         click.option("--allow-ballpark", is_flag=True,
                      help="Accept a less accurate operation when the best one PROJ knows for "
                           "the CRS pair is not available (a grid is missing); warns with the "
@@ -136,7 +129,7 @@ def transform_options(func):
     """``--inverse``, ``--translation``, ``--scale`` (SPEC §1 forward/inverse).
 
     ``--translation`` takes TX TY TZ, or TX TY for 2-D points (``--angle``)."""
-    return _compose(
+    return compose_options(
         click.option("--inverse", is_flag=True,
                      help="Apply the inverse: x = Rᵀ·(X − T)/s instead of X = T + s·R·x."),
         click.option("--translation", cls=_TwoOrThree, callback=_numbers_2_or_3, default=None,
@@ -195,7 +188,7 @@ def _delimiter(_ctx, _param, value: str | None) -> str | None:
 def point_format_options(func):
     """How point files are read: ``-d``, ``--header/--no-header``, ``-c``,
     ``--decimal-comma``, ``--skip-invalid`` (SPEC §3)."""
-    return _compose(
+    return compose_options(
         click.option("-d", "--delimiter", callback=_delimiter, default=None,
                      help="Field delimiter (default: sniffed; '\\t' for tab, 'space' for runs "
                           "of spaces)."),
@@ -221,7 +214,7 @@ def precision_option(func):
 
 def point_file_options(func):
     """``FILE`` (or ``-``), ``-o``, ``--precision`` and :func:`point_format_options`."""
-    return _compose(
+    return compose_options(
         # A directory or unreadable FILE is bad data (exit 1), reported by the io layer.
         click.argument("file", required=False, default="-", type=click.Path(allow_dash=True)),
         click.option("-o", "--output", default="-", show_default=True, type=click.Path(
@@ -249,7 +242,7 @@ def point_file_options_from(kwargs: dict):
 def fan_out_options(func):
     """Several inputs (SPEC §8): ``FILE...`` (or a quoted glob), ``-o``, ``--out-dir``,
     ``--suffix``, ``-j``, ``--scheduler``."""
-    return _compose(
+    return compose_options(
         click.argument("files", nargs=-1, type=click.Path(allow_dash=True)),
         click.option("-o", "--output", default=None, type=click.Path(allow_dash=True,
                      dir_okay=False), help="Output file for one input ('-' for standard output, "
@@ -271,7 +264,7 @@ def fan_out_options(func):
 def many_files_options(func):
     """Point-file options for several inputs: :func:`fan_out_options`, ``--format``,
     ``--las-scale``, ``--las-offset``, ``--precision`` and :func:`point_format_options`."""
-    return _compose(
+    return compose_options(
         fan_out_options,
         click.option("--format", "file_format", type=click.Choice(["csv", "las"],
                      case_sensitive=False), default=None,

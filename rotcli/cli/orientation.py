@@ -30,6 +30,7 @@ from rotcli.math.units import AngleUnit
 
 __all__ = [
     "ORIENTATION_OPTIONS",
+    "compose_options",
     "FormType",
     "orientation_options",
     "units_options",
@@ -75,7 +76,8 @@ class FormType(click.ParamType):
         return form.name
 
 
-def _compose(*decorators):
+def compose_options(*decorators):
+    """One decorator that applies ``decorators`` in the order written (top first)."""
     def apply(func):
         for decorator in reversed(decorators):
             func = decorator(func)
@@ -85,7 +87,7 @@ def _compose(*decorators):
 
 def units_options(func):
     """``--units`` (angles read and written) and ``--out-units`` (written, if different)."""
-    return _compose(
+    return compose_options(
         click.option("--units", "units", type=_UNITS, default=None,
                      help="Angle unit of the angles read (and written): deg, rad, gon "
                           "(400 per turn), arcsec or mgon.  Default: deg (rad for rotation "
@@ -97,7 +99,7 @@ def units_options(func):
 
 def repair_options(func):
     """``--scalar-last``, ``--normalize``, ``--orthonormalize``."""
-    return _compose(
+    return compose_options(
         click.option("--scalar-last", is_flag=True,
                      help="Quaternions are read and written as (x, y, z, w) instead of "
                           "(q0, q1, q2, q3) with q0 the scalar."),
@@ -120,7 +122,7 @@ def _form_option(dest: str, record):
 
 def orientation_options(func):
     """The orientation options of SPEC §2 (exactly one is required where used)."""
-    return _compose(
+    return compose_options(
         *(_form_option(dest, f) for dest, f in _OPTION_FORMS.items()),
         *(_form_option(dest, fam) for dest, fam in _OPTION_FAMILIES.items()),
         click.option("--params", type=click.Path(dir_okay=False), default=None, metavar="FILE",
