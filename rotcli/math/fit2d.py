@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.math.fit import (
+from rotcli.math.fitprep import (
     COINCIDENT_RTOL,
     check_finite,
     normalised_weights,

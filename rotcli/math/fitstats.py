@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rotcli.math.fit import unit_scale
+from rotcli.math.fitprep import unit_scale
 from rotcli.math.opk import matrix_to_opk
 
 __all__ = ["FitStatistics", "OUTLIER_K", "similarity_statistics", "plane_statistics"]
