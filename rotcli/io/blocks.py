@@ -33,7 +33,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from rotcli.errors import DataError
-from rotcli.io.engine import CHUNK_SIZE, chunks, engine_paths
+from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths
 from rotcli.io.layout import Layout, Reader, read_prologue
 from rotcli.io.records import (DEFAULT_COLUMNS, WARN_LIMIT, ColumnEdit, PointFileOptions,
                                open_source)

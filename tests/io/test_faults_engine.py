@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 
-import rotcli.io.engine as engine_mod
+import rotcli.io.chunking as chunking_mod
 import rotcli.io.layout as layout_mod
 from rotcli.errors import DataError
 from rotcli.io import ColumnEdit, PointFileOptions, process_points
@@ -68,7 +68,7 @@ def test_many_long_rows_stay_vectorised_and_exact():
 
 def test_line_limit_is_an_error_naming_the_line(monkeypatch):
     """A file without newlines was read for minutes (regrown in 1 MiB steps) into memory."""
-    monkeypatch.setattr(engine_mod, "MAX_LINE", 1 << 20)
+    monkeypatch.setattr(chunking_mod, "MAX_LINE", 1 << 20)
     monkeypatch.setattr(layout_mod, "MAX_LINE", 1 << 20)
     big = b"x,y,z\n1,2,3\n" + b"7" * (3 << 20) + b",1,2\n4,5,6\n"
     with pytest.raises(DataError, match=r"<stdin>:3: the line is longer than 1 MiB"):
@@ -82,7 +82,7 @@ def test_line_limit_is_an_error_naming_the_line(monkeypatch):
 
 def test_the_documented_line_limit_on_a_sparse_file(tmp_path):
     """64 MiB, checked cheaply: a sparse file of zeros (2 GB ran out of memory before)."""
-    assert layout_mod.MAX_LINE == engine_mod.MAX_LINE == 64 << 20
+    assert layout_mod.MAX_LINE == chunking_mod.MAX_LINE == 64 << 20
     f = tmp_path / "sparse.csv"
     with open(f, "wb") as fh:
         fh.write(b"x,y,z\n" + b"1,2,3\n" * 20000)   # text first (NULs up front are "not text")
