@@ -24,17 +24,17 @@ with the ratio.  Not a pytest file (no ``test_`` prefix).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import textwrap
 import time
 
 import numpy as np
+
+from benchutil import measure
 
 PANDAS_SCRIPT = textwrap.dedent("""\
     import sys
@@ -54,17 +54,6 @@ PANDAS_SCRIPT = textwrap.dedent("""\
     df.to_csv(dst, index=False)               # floats as the shortest exact text
 """)
 
-# Runs one command as its child and reports its wall time and peak RSS.
-MEASURE = textwrap.dedent("""\
-    import json, resource, subprocess, sys, time
-    t0 = time.perf_counter()
-    rc = subprocess.run(sys.argv[1:]).returncode
-    wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss   # KiB on Linux
-    print(json.dumps({"rc": rc, "wall": wall, "peak_mb": peak / 1024}))
-""")
-
-
 def make_poses(path: str, n: int, seed: int = 2026) -> None:
     rng = np.random.default_rng(seed)
     omega = rng.uniform(-5, 5, n)
@@ -80,16 +69,6 @@ def make_poses(path: str, n: int, seed: int = 2026) -> None:
                 f"{i % 60:02d}Z\n"
                 for i, o, p, k in zip(range(a, b), omega[a:b].tolist(), phi[a:b].tolist(),
                                       kappa[a:b].tolist())))
-
-
-def measure(cmd: list[str]) -> dict:
-    res = subprocess.run([sys.executable, "-c", MEASURE, *cmd], capture_output=True, text=True)
-    if res.returncode != 0:
-        raise SystemExit(f"measuring {cmd} failed:\n{res.stderr}")
-    info = json.loads(res.stdout.strip().splitlines()[-1])
-    if info["rc"] != 0:
-        raise SystemExit(f"{cmd} exited with {info['rc']}:\n{res.stderr}")
-    return info
 
 
 def read_output(path: str):

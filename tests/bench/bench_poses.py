@@ -24,17 +24,17 @@ pycolmap (when installed) reads the rotcli file.  Not a pytest file.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import textwrap
 import time
 
 import numpy as np
+
+from benchutil import measure
 
 BASELINE = textwrap.dedent("""\
     import sys
@@ -87,16 +87,6 @@ BASELINE = textwrap.dedent("""\
         fh.write("".join(line + "\\n\\n" for line in lines))
 """)
 
-MEASURE = textwrap.dedent("""\
-    import json, resource, subprocess, sys, time
-    t0 = time.perf_counter()
-    rc = subprocess.run(sys.argv[1:]).returncode
-    wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss   # KiB on Linux
-    print(json.dumps({"rc": rc, "wall": wall, "peak_mb": peak / 1024}))
-""")
-
-
 def make_poses(path: str, n: int, seed: int = 2026) -> None:
     rng = np.random.default_rng(seed)
     x = rng.uniform(500000, 510000, n)
@@ -112,16 +102,6 @@ def make_poses(path: str, n: int, seed: int = 2026) -> None:
                 f"IMG_{i:07d}.JPG,{xi:.3f},{yi:.3f},{zi:.3f},{oi:.6f},{pi:.6f},{ki:.6f}\n"
                 for i, xi, yi, zi, oi, pi, ki in zip(range(a, b), *(v[a:b].tolist() for v in
                                                                   (x, y, z, o, p, k)))))
-
-
-def measure(cmd: list[str]) -> dict:
-    res = subprocess.run([sys.executable, "-c", MEASURE, *cmd], capture_output=True, text=True)
-    if res.returncode != 0:
-        raise SystemExit(f"measuring {cmd} failed:\n{res.stderr}")
-    info = json.loads(res.stdout.strip().splitlines()[-1])
-    if info["rc"] != 0:
-        raise SystemExit(f"{cmd} exited with {info['rc']}:\n{res.stderr}")
-    return info
 
 
 def read_images(path: str) -> tuple[np.ndarray, list[str]]:
