@@ -1,18 +1,26 @@
-"""Start-up cost of a one-shot conversion, side by side with `python -c "import numpy"`.
+"""Start-up cost of one-shot commands, side by side with `python -c "import numpy"`.
 
 Run: python tests/bench/bench_startup.py [RUNS]
 
 Prints the median, minimum and maximum wall-clock time of RUNS (default 20)
-runs of each command, interleaved so that machine noise hits both alike, and
-checks that the conversion imported neither pyproj nor rich.
+runs of each command, interleaved so that machine noise hits all alike, and
+checks that the conversion imported neither pyproj nor rich.  The commands: a
+conversion through the ``rotcli`` script and ``python -m rotcli``, and
+``rotcli transform`` of a 3-line CSV file (start-up plus the point-file path).
+
+The ``rotcli`` script is the one beside ``sys.executable`` (this venv's), not
+the first on PATH: a pyenv shim found there is a bash script that adds its own
+tens of milliseconds.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 
@@ -22,9 +30,28 @@ def timed(cmd: list[str]) -> float:
     return time.perf_counter() - start
 
 
+def rotcli_script() -> str:
+    """The console script of this interpreter's environment, else the one on PATH."""
+    beside = os.path.join(os.path.dirname(sys.executable), "rotcli")
+    if os.path.exists(beside):
+        return beside
+    found = shutil.which("rotcli")
+    if found is None:
+        raise SystemExit("no rotcli script beside sys.executable or on PATH (pip install -e .)")
+    return found
+
+
 def main() -> None:
     runs = int(sys.argv[1]) if len(sys.argv) > 1 else 20
-    rotcli = shutil.which("rotcli")
+    rotcli = rotcli_script()
+    with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
+        run_all(runs, rotcli, tmp)
+
+
+def run_all(runs: int, rotcli: str, tmp: str) -> None:
+    points = os.path.join(tmp, "p.csv")
+    with open(points, "w") as f:
+        f.write("x,y,z\n1,2,3\n4,5,6\n7,8,9\n")
     commands = {
         'python -c "import numpy"': [sys.executable, "-c", "import numpy"],
         "rotcli convert --opk 1 2 3 --to quat": [rotcli, "convert", "--opk", "1", "2", "3",
@@ -32,7 +59,11 @@ def main() -> None:
         "python -m rotcli convert --opk 1 2 3 --to quat": [sys.executable, "-m", "rotcli",
                                                            "convert", "--opk", "1", "2", "3",
                                                            "--to", "quat"],
+        "rotcli transform p.csv (3 lines) ... -o out.csv": [
+            rotcli, "transform", points, "--opk", "1.2", "-0.7", "35.5", "--translation",
+            "-500000", "-4250000", "0", "--precision", "6", "-o", os.path.join(tmp, "out.csv")],
     }
+    print(f"rotcli script: {rotcli}")
     times: dict[str, list[float]] = {name: [] for name in commands}
     for cmd in commands.values():
         timed(cmd)  # warm the file cache
@@ -55,6 +86,17 @@ def main() -> None:
         check=True, capture_output=True, text=True)
     pyproj, rich, io_layer = probe.stdout.split()
     print(f"imported on that path: pyproj={pyproj} rich={rich} rotcli.io={io_layer}")
+    probe = subprocess.run(
+        [sys.executable, "-c",
+         "import sys\n"
+         "from rotcli.cli.main import main\n"
+         f"main(['transform', {points!r}, '--opk', '1', '2', '3', '-o', {points + '.out'!r}])\n"
+         "print(*(name in sys.modules for name in "
+         "('rotcli.io.las', 'laspy', 'pyproj', 'rich')))"],
+        check=True, capture_output=True, text=True)
+    las, laspy, pyproj, rich = probe.stdout.split()
+    print(f"imported by transform of a CSV: rotcli.io.las={las} laspy={laspy} pyproj={pyproj} "
+          f"rich={rich}")
 
 
 if __name__ == "__main__":
