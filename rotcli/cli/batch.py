@@ -102,7 +102,7 @@ def _skipped_line(count: int, noun=("row", "rows")) -> None:
 
 def _spec(kwargs: dict, inputs: list[str], file_format) -> JobSpec:
     """Check the format-specific options against the inputs, build the JobSpec."""
-    from rotcli.io.las import LasOptions
+    from rotcli.io.lasoptions import LasOptions   # not rotcli.io.las: a CSV run never loads it
 
     kinds = {is_las(p, file_format) for p in inputs}
     if True not in kinds:

@@ -72,7 +72,7 @@ class JobSpec:
     """The file options shared by every job of a run."""
 
     csv: object                 # rotcli.io.PointFileOptions
-    las: object                 # rotcli.io.las.LasOptions
+    las: object                 # rotcli.io.lasoptions.LasOptions (rotcli.io.las.LasOptions)
     file_format: str | None = None
 
 
@@ -92,7 +92,7 @@ class JobResult:
 
 def is_las(path, file_format) -> bool:
     """Whether ``path`` is read as LAS/LAZ (``--format``, else its extension)."""
-    from rotcli.io.las import is_las_path
+    from rotcli.io.lasoptions import is_las_path   # (rotcli.io.las only for a LAS/LAZ file)
 
     return file_format == "las" if file_format else is_las_path(path)
 

@@ -40,38 +40,20 @@ from __future__ import annotations
 import copy
 import os
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.atomic import atomic_output, check_not_input
+from rotcli.io.lasoptions import CHUNK_POINTS, LAS_SUFFIXES, LasOptions, is_las_path
 from rotcli.io.quantize import I32, choose_offset, estimated_offsets
 
 __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSummary",
            "is_las_path", "require_laspy", "read_header", "process_las"]
 
-LAS_SUFFIXES = (".las", ".laz")
-#: Points per chunk: ~9 MB of point records (format 3), ~6 MB per float64 (n, 3) array.
-CHUNK_POINTS = 1 << 18
 INSTALL_HINT = "LAS/LAZ files need laspy with the lazrs backend: pip install 'rotcli[las]'"
-
-
-@dataclass(frozen=True)
-class LasOptions:
-    """How a LAS/LAZ file is re-quantised.
-
-    Examples
-    --------
-    >>> LasOptions(scale=(0.01, 0.01, 0.01)).scale
-    (0.01, 0.01, 0.01)
-    """
-
-    scale: Sequence[float] | None = None    # None: the input header's scales
-    offset: Sequence[float] | None = None   # None: the header's, or re-chosen (see module doc)
-    skip_invalid: bool = False               # drop points the transform flags invalid
-    chunk_points: int = CHUNK_POINTS
 
 
 @dataclass
@@ -99,17 +81,6 @@ class _Overflow(Exception):
     def __init__(self, number: int, axis: int, value: float):
         super().__init__(number, axis, value)
         self.number, self.axis, self.value = number, axis, value
-
-
-def is_las_path(path) -> bool:
-    """True for a path ending in ``.las`` or ``.laz`` (any case).
-
-    Examples
-    --------
-    >>> is_las_path("tile.LAZ"), is_las_path("pts.csv"), is_las_path("-")
-    (True, False, False)
-    """
-    return isinstance(path, (str, os.PathLike)) and os.fspath(path).lower().endswith(LAS_SUFFIXES)
 
 
 def require_laspy():

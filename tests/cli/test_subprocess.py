@@ -74,3 +74,25 @@ def test_convert_does_not_import_pyproj_or_rich():
     # (importlib.import_module is not logged, only what it imports in turn.)
     assert "rotcli.cli.options" in imported
     assert not [name for name in imported if name.split(".")[0] in ("pyproj", "rich")]
+
+
+def test_transform_of_a_csv_loads_no_las_pyproj_or_rich(tmp_path):
+    # The point-file path of a CSV: the LAS module (and laspy), pyproj and rich stay unloaded.
+    src, dst = tmp_path / "p.csv", tmp_path / "out.csv"
+    src.write_text("x,y,z\n1,2,3\n4,5,6\n")
+    code = (
+        "import sys\n"
+        "from rotcli.cli.main import main\n"
+        f"rc = main(['transform', {str(src)!r}, '--opk', '10', '20', '30', '--translation', "
+        f"'100', '200', '0', '-o', {str(dst)!r}])\n"
+        "print(rc, *sorted(name for name in sys.modules if name == 'rotcli.io.las' or "
+        "name.split('.')[0] in ('laspy', 'lazrs', 'pyproj', 'rich')))\n"
+    )
+    proc = _run([sys.executable, "-c", code])
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["0"]
+    header, *rows = dst.read_text().splitlines()
+    want = SciRot.from_euler("XYZ", [10, 20, 30], degrees=True).apply([[1, 2, 3], [4, 5, 6]])
+    assert header == "x,y,z"
+    np.testing.assert_allclose([[float(v) for v in row.split(",")] for row in rows],
+                               want + [100, 200, 0], rtol=0, atol=1e-9)
