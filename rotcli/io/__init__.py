@@ -36,7 +36,11 @@ from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, 
                                PointFileOptions, RowResult, Summary, check_delimiter, source_name)
 from rotcli.io.sink import ChunkOut, ChunkRows, PointSink, TransformSink
 from rotcli.io.numtext import format_numbers, is_number, parse_number, parse_numbers
-from rotcli.io.table import PointTable, read_points, write_table
+
+# Served on first use (module __getattr__): the whole-table reader and writer (fit,
+# poses) are not needed by the streaming commands, whose start-up stays short.
+_LAZY = {"PointTable": "rotcli.io.table", "read_points": "rotcli.io.table",
+         "write_table": "rotcli.io.table"}
 
 __all__ = [
     "PointFileOptions",
@@ -67,3 +71,18 @@ __all__ = [
     "GEOGRAPHIC_COLUMNS",
     "WARN_LIMIT",
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rotcli.io' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_LAZY})
