@@ -22,6 +22,7 @@ Conventions: :mod:`rotcli.math.helmert` (one place).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import click
@@ -192,13 +193,13 @@ def as_similarity(resolved: Resolved):
     """The transformation as a Similarity ``X = T + s·R·x`` (for the rotation forms and
     the parameter file); DataError when it is not one (the small-angle matrix, a
     general affine map)."""
-    from rotcli.math.affine import Affine
     from rotcli.math.rotation import Rotation, Similarity
 
     op = resolved.operation
+    affine = sys.modules.get("rotcli.math.affine")   # an Affine exists only if its module does
     if isinstance(op, Similarity):
         sim = op
-    elif isinstance(op, Affine):
+    elif affine is not None and isinstance(op, affine.Affine):
         parts = op.as_similarity_parts()
         if parts is None:
             raise DataError("the affine map is not a similarity (its matrix is not a scaled "

@@ -16,7 +16,6 @@ from typing import Callable
 import numpy as np
 
 from rotcli.cli.orientation import form_options_from
-from rotcli.cli.pointfile import run_point_file
 from rotcli.math import forms
 
 __all__ = ["LazyReasons", "row_result", "target_forms", "target_names", "pop_modifiers",
@@ -68,6 +67,7 @@ def pop_modifiers(kwargs: dict) -> forms.FormOptions:
 
 def convert_file(from_: str, to: str, *, keep: bool, kwargs: dict) -> None:
     """Run the batch conversion between rotation forms (see ``rotcli convert``)."""
+    from rotcli.cli.pointfile import run_point_file
     from rotcli.io import ColumnEdit
 
     options = pop_modifiers(kwargs)
