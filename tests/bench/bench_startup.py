@@ -11,6 +11,14 @@ conversion through the ``rotcli`` script and ``python -m rotcli``, and
 The ``rotcli`` script is the one beside ``sys.executable`` (this venv's), not
 the first on PATH: a pyenv shim found there is a bash script that adds its own
 tens of milliseconds.
+
+Bytecode: with ``PYTHONDONTWRITEBYTECODE`` set (as on some CI and sandbox
+machines) an editable install never gets ``.pyc`` files, so every run compiles
+rotcli's sources again, while numpy's installed ``.pyc`` files are still used.
+The table is then printed twice: as the environment runs it, and with a
+bytecode cache (``PYTHONPYCACHEPREFIX`` in a temporary directory, filled by the
+warm-up run; the numpy baseline runs under the same condition), which is what
+an installed rotcli costs.
 """
 
 from __future__ import annotations
@@ -24,9 +32,9 @@ import tempfile
 import time
 
 
-def timed(cmd: list[str]) -> float:
+def timed(cmd: list[str], env: dict | None = None) -> float:
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
     return time.perf_counter() - start
 
 
@@ -64,18 +72,33 @@ def run_all(runs: int, rotcli: str, tmp: str) -> None:
             "-500000", "-4250000", "0", "--precision", "6", "-o", os.path.join(tmp, "out.csv")],
     }
     print(f"rotcli script: {rotcli}")
-    times: dict[str, list[float]] = {name: [] for name in commands}
-    for cmd in commands.values():
-        timed(cmd)  # warm the file cache
+    conditions = {"as this environment runs them": None}
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = os.path.join(tmp, "pycache")
+        conditions = {"as this environment runs them (PYTHONDONTWRITEBYTECODE: no .pyc written, "
+                      "an editable rotcli compiled on every run)": None,
+                      "with a bytecode cache (PYTHONPYCACHEPREFIX, as an installed rotcli)":
+                      cached}
+    times = {(cond, name): [] for cond in conditions for name in commands}
+    for env in conditions.values():
+        for cmd in commands.values():
+            timed(cmd, env)  # warm the file cache (and fill the bytecode cache)
     for _ in range(runs):
-        for name, cmd in commands.items():
-            times[name].append(timed(cmd))
-    base = statistics.median(times['python -c "import numpy"'])
-    print(f"{'command':50s} {'median ms':>10s} {'min ms':>8s} {'max ms':>8s} {'vs numpy':>9s}")
-    for name, values in times.items():
-        med = statistics.median(values)
-        print(f"{name:50s} {med * 1e3:10.1f} {min(values) * 1e3:8.1f} {max(values) * 1e3:8.1f} "
-              f"{med / base:8.2f}x")
+        for cond, env in conditions.items():
+            for name, cmd in commands.items():
+                times[cond, name].append(timed(cmd, env))
+    for cond in conditions:
+        base = statistics.median(times[cond, 'python -c "import numpy"'])
+        print(f"\n{runs} runs each, {cond}:")
+        print(f"{'command':50s} {'median ms':>10s} {'min ms':>8s} {'max ms':>8s} "
+              f"{'vs numpy':>9s}")
+        for name in commands:
+            values = times[cond, name]
+            med = statistics.median(values)
+            print(f"{name:50s} {med * 1e3:10.1f} {min(values) * 1e3:8.1f} "
+                  f"{max(values) * 1e3:8.1f} {med / base:8.2f}x")
+    print()
     probe = subprocess.run(
         [sys.executable, "-c",
          "import sys, io, contextlib\n"
