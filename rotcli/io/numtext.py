@@ -36,6 +36,7 @@ right-aligned rows
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Sequence
 
@@ -56,8 +57,12 @@ _NUM_RE = {
 }
 
 
-_MANY_RE = {dc: re.compile(b"(?:" + r.pattern + b"\n)*" + r.pattern, re.IGNORECASE)
-            for dc, r in _NUM_RE.items()}
+@functools.cache
+def _many_re(decimal_comma: bool) -> re.Pattern:
+    """Many numbers, one per line; compiled on first use (only parse_numbers' slow path
+    needs it, and compiling it cost every start-up ~1 ms)."""
+    one = _NUM_RE[decimal_comma]
+    return re.compile(b"(?:" + one.pattern + b"\n)*" + one.pattern, re.IGNORECASE)
 
 
 def parse_number(text: bytes | str, decimal_comma: bool = False) -> float:
@@ -221,7 +226,7 @@ def parse_numbers(texts: Sequence[str | bytes], decimal_comma: bool = False) -> 
         # one grammar check over all of them, then numpy's correctly rounded conversion
         chosen = [raws[i] for i in rest.tolist()]
         joined = b"\n".join(chosen)
-        if _MANY_RE[decimal_comma].fullmatch(joined) is not None:
+        if _many_re(decimal_comma).fullmatch(joined) is not None:
             if decimal_comma:
                 chosen = [r.replace(b",", b".") for r in chosen]
             got = np.array(chosen).astype(np.float64)
@@ -249,8 +254,11 @@ def format_python(values: list[float], precision: int | None) -> list[str]:
     return [format_float(v, precision) for v in values]
 
 
-# '0000'..'9999' as uint32 words (four ASCII digits each, little-endian)
-_QUADS = np.frombuffer("".join(f"{i:04d}" for i in range(10000)).encode(), "<u4")
+@functools.cache
+def _quads() -> np.ndarray:
+    """'0000'..'9999' as uint32 words (four ASCII digits each, little-endian); built on
+    first use (~4 ms, which every start-up paid, formatting or not)."""
+    return np.frombuffer("".join(f"{i:04d}" for i in range(10000)).encode(), "<u4")
 
 
 def format_matrix(values: np.ndarray, precision: int | None = None,
@@ -314,18 +322,19 @@ def _format_fixed(values: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
     if slow_texts:
         width = max(width, max(map(len, slow_texts)))
     m = np.zeros((n, width), np.uint8)
+    quads = _quads()
     if p > 0:
         # decimals first: their leading word may overlap the '.' and integer digits,
         # which are written after
         q = fp
         for g in range(g_frac):
             q, rem = np.divmod(q, 10000)
-            m[:, width - 4 * (g + 1):width - 4 * g].view("<u4")[:, 0] = _QUADS[rem]
+            m[:, width - 4 * (g + 1):width - 4 * g].view("<u4")[:, 0] = quads[rem]
     int_end = width - (1 + p if p > 0 else 0)
     q = ip
     for g in range(g_int):
         q, rem = np.divmod(q, 10000)
-        m[:, int_end - 4 * (g + 1):int_end - 4 * g].view("<u4")[:, 0] = _QUADS[rem]
+        m[:, int_end - 4 * (g + 1):int_end - 4 * g].view("<u4")[:, 0] = quads[rem]
     if p > 0:
         m[:, int_end] = 46
     rows = np.flatnonzero(neg & fast)
