@@ -32,7 +32,6 @@ Conventions
 from __future__ import annotations
 
 import contextlib
-import glob
 import os
 import signal
 import time
@@ -82,6 +81,8 @@ def expand_inputs(args) -> list[str]:
     out: list[str] = []
     for arg in args or ("-",):
         if arg != "-" and any(c in arg for c in "*?[") and not os.path.exists(arg):
+            import glob   # here: most runs name their files
+
             matches = sorted(glob.glob(arg))
             if not matches:
                 raise DataError("no file matches this pattern", source=arg)

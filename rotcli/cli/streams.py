@@ -24,7 +24,6 @@ from __future__ import annotations
 import io
 import os
 import sys
-import unicodedata
 
 __all__ = ["prepare_process", "finish_stdout", "printable", "EscapingWriter"]
 
@@ -170,6 +169,8 @@ def _escape(ch: str) -> str:
 def _unsafe(ch: str, keep: str) -> bool:
     if ch in keep:
         return False
+    import unicodedata   # here: only text that is not printable gets this far
+
     # Cc: C0, DEL and C1 controls (ESC, CR, BEL, CSI, …); Cf bidi controls reorder text
     category = unicodedata.category(ch)
     return category == "Cc" or (category == "Cf" and ("\u202a" <= ch <= "\u202e"
