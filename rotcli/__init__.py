@@ -12,9 +12,10 @@ Examples
 >>> r.as_quat().round(6)
 array([0.943714, 0.127679, 0.144878, 0.268536])
 
-The point-file layer (:mod:`rotcli.io`) and the geodesy layer
-(:mod:`rotcli.geodesy`, pyproj) load on first use, so ``import rotcli``
-stays as cheap as importing numpy.
+The math modules (with numpy), the point-file layer (:mod:`rotcli.io`) and
+the geodesy layer (:mod:`rotcli.geodesy`, pyproj) load on first use of one of
+their names, so ``import rotcli`` costs less than importing numpy and a
+command loads only what it runs.
 """
 
 from __future__ import annotations
@@ -26,13 +27,14 @@ guard_cli_startup()   # first: Ctrl-C while rotcli (the command) starts is quiet
 import importlib  # noqa: E402
 
 from rotcli.errors import DataError, GimbalLockWarning, RenormalizedWarning, RotcliError, RotcliWarning
-from rotcli.math import *  # noqa: F401,F403  (the pure math API, see rotcli.math.__all__)
-from rotcli.math import __all__ as _math_all
+from rotcli.math import __all__ as _math_all   # (rotcli.math loads its modules on first use)
 
 __version__ = "0.1.0"
 
-# Names served lazily: name -> module that defines it.
+# Names served lazily: name -> module that defines it (the pure math API of
+# rotcli.math.__all__ too: numpy and the math modules load on first use).
 _LAZY = {
+    **{name: "rotcli.math" for name in _math_all},
     "fit_similarity": "rotcli.math.fit",
     "SimilarityFit": "rotcli.math.fit",
     "fit_plane_similarity": "rotcli.math.fit2d",
@@ -68,7 +70,6 @@ __all__ = [
     "RenormalizedWarning",
     "RotcliError",
     "RotcliWarning",
-    *_math_all,
     *_LAZY,
 ]
 

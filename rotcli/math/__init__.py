@@ -14,26 +14,42 @@ rotation forms, one validator), :mod:`~rotcli.math.rotation` (`Rotation`),
 :mod:`~rotcli.math.affine` (PROJ's affine map).
 """
 
-from rotcli.math.axis_angle import axis_angle_to_matrix, matrix_to_axis_angle
-from rotcli.math.euler import euler_to_matrix, matrix_to_euler
-from rotcli.math.forms import FormOptions, get_form
-from rotcli.math.matrix import check_rotation_matrix, nearest_rotation, orthonormality_error
-from rotcli.math.opk import gimbal_locked, matrix_to_opk, opk_to_matrix, plane_rotation_matrix
-from rotcli.math.quaternion import (
-    canonical_quat,
-    check_unit_quat,
-    from_scalar_last,
-    matrix_to_quat,
-    quat_conjugate,
-    quat_inverse,
-    quat_left_matrix,
-    quat_multiply,
-    quat_right_matrix,
-    quat_to_matrix,
-    to_scalar_last,
-)
-from rotcli.math.rotation import Rotation, Similarity
-from rotcli.math.units import AngleUnit, from_radians, to_radians
+import importlib
+
+# Public name -> the submodule that defines it, imported on first use (module
+# __getattr__): a command loads only the modules it runs (``convert --opk`` needs
+# no Euler sequences), and ``import rotcli`` alone needs no numpy.
+_EXPORTS = {
+    "axis_angle_to_matrix": "axis_angle",
+    "matrix_to_axis_angle": "axis_angle",
+    "euler_to_matrix": "euler",
+    "matrix_to_euler": "euler",
+    "FormOptions": "forms",
+    "get_form": "forms",
+    "check_rotation_matrix": "matrix",
+    "nearest_rotation": "matrix",
+    "orthonormality_error": "matrix",
+    "gimbal_locked": "opk",
+    "matrix_to_opk": "opk",
+    "opk_to_matrix": "opk",
+    "plane_rotation_matrix": "opk",
+    "canonical_quat": "quaternion",
+    "check_unit_quat": "quaternion",
+    "from_scalar_last": "quaternion",
+    "matrix_to_quat": "quaternion",
+    "quat_conjugate": "quaternion",
+    "quat_inverse": "quaternion",
+    "quat_left_matrix": "quaternion",
+    "quat_multiply": "quaternion",
+    "quat_right_matrix": "quaternion",
+    "quat_to_matrix": "quaternion",
+    "to_scalar_last": "quaternion",
+    "Rotation": "rotation",
+    "Similarity": "rotation",
+    "AngleUnit": "units",
+    "from_radians": "units",
+    "to_radians": "units",
+}
 
 __all__ = [
     "AngleUnit",
@@ -66,3 +82,16 @@ __all__ = [
     "to_radians",
     "to_scalar_last",
 ]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rotcli.math' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"rotcli.math.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *__all__})

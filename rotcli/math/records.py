@@ -28,7 +28,6 @@ import numpy as np
 
 from rotcli.errors import Problem, RenormalizedWarning
 from rotcli.math import axis_angle as _aa
-from rotcli.math import euler as _eu
 from rotcli.math import matrix as _mx
 from rotcli.math import opk as _opk
 from rotcli.math import quaternion as _q
@@ -234,6 +233,8 @@ def euler_form(arg: str) -> Form:
     >>> f.name, f.names(), f.encode(f.decode([[10.0, 20.0, 30.0]]).matrices)[0].round(9).tolist()
     ('euler:zxz', ('a1', 'a2', 'a3'), [[10.0, 20.0, 30.0]])
     """
+    from rotcli.math import euler as _eu   # here: only an Euler form needs the module
+
     seq = _eu.parse_sequence(arg)
     columns = _eu.PRESETS[arg][1] if arg in _eu.PRESETS else ("a1", "a2", "a3")
 
