@@ -36,10 +36,10 @@ temporary file
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 import sys
-import tempfile
 from collections.abc import Iterator
 from typing import BinaryIO
 
@@ -51,6 +51,10 @@ __all__ = ["atomic_output", "atomic_outputs", "check_not_input", "open_output",
 
 #: Temporary files not yet renamed or removed (for the command's signal exit).
 _LIVE: set[str] = set()
+#: The letters of a temporary file's random part, and its open flags (tempfile.mkstemp's).
+_TMP_LETTERS = "abcdefghijklmnopqrstuvwxyz0123456789_"
+_TMP_FLAGS = (os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+              | getattr(os, "O_BINARY", 0))
 
 
 def remove_temporary_files() -> None:
@@ -62,6 +66,31 @@ def remove_temporary_files() -> None:
 
 
 at_signal_exit(remove_temporary_files)
+
+
+def _create_temporary(directory: str, name: str) -> tuple[int, str]:
+    """``(fd, path)`` of a new file ``.<name>.<8 random letters>.tmp`` in ``directory``,
+    created exclusively with mode 0o600 -- what ``tempfile.mkstemp`` does, without
+    importing tempfile, which brings shutil, bz2, lzma and random (~4 ms of every
+    command run with ``-o``).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> fd, path = _create_temporary(tempfile.mkdtemp(), "out.csv")
+    >>> os.close(fd)
+    >>> name = os.path.basename(path)
+    >>> name[:9], len(name[9:-4]), name[-4:], oct(os.stat(path).st_mode & 0o777)
+    ('.out.csv.', 8, '.tmp', '0o600')
+    """
+    for _ in range(10000):
+        letters = "".join(_TMP_LETTERS[b % len(_TMP_LETTERS)] for b in os.urandom(8))
+        path = os.path.join(directory, f".{name}.{letters}.tmp")
+        try:
+            return os.open(path, _TMP_FLAGS, 0o600), path
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "No usable temporary file name found", directory)
 
 
 def _same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
@@ -171,8 +200,7 @@ class _Pending:
             directory, name = os.path.split(self.real)
             try:
                 with signals_deferred():
-                    fd, self.tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
-                                                    dir=directory)
+                    fd, self.tmp = _create_temporary(directory, name)
                     _LIVE.add(self.tmp)
             except OSError as err:
                 raise _write_error(err, path) from None
