@@ -23,6 +23,7 @@ import os
 
 from rotcli.errors import DataError
 from rotcli.io.blocks import BLOCK_SIZE
+from rotcli.io.malloc import tune_malloc
 
 __all__ = ["CONNECT_TIMEOUT", "BLOCK_SIZE", "INSTALL_HINT", "connect", "run_on_cluster",
            "file_job", "block_job"]
@@ -31,33 +32,11 @@ CONNECT_TIMEOUT = 5
 INSTALL_HINT = "--scheduler needs dask.distributed: pip install 'rotcli[dask]'"
 
 
-_MALLOC_TUNED = False
-
-
-def _tune_malloc() -> None:
-    """Undo, in this worker process, the ``MALLOC_TRIM_THRESHOLD_=65536`` that dask's nanny
-    sets: it turns off glibc's adaptive mmap threshold, so every array of more than
-    128 KiB is a fresh mmap and its pages are faulted in again (measured: a 50 000-point
-    tile 0.19 s in a plain process, 0.8-1.2 s in a dask worker; 0.13 s after this)."""
-    global _MALLOC_TUNED
-    if _MALLOC_TUNED:
-        return
-    _MALLOC_TUNED = True
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None)
-        libc.mallopt(-3, 64 << 20)    # M_MMAP_THRESHOLD: arrays below 64 MiB from the heap
-        libc.mallopt(-1, 128 << 20)   # M_TRIM_THRESHOLD: give memory back above 128 MiB free
-    except (OSError, AttributeError):   # not glibc
-        pass
-
-
 def file_job(recipe, spec, source: str, output: str):
     """One file on a worker: :func:`rotcli.cli.batch.job_in_worker`."""
     from rotcli.cli.jobs import job_in_worker
 
-    _tune_malloc()
+    tune_malloc()   # dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 (rotcli.io.malloc)
     return job_in_worker(recipe, spec, source, output)
 
 
@@ -112,7 +91,7 @@ def block_job(recipe, path: str, start: int, end: int, first_line: int, layout):
     """One block of a big file, on a worker: :func:`rotcli.io.blocks.run_block`."""
     from rotcli.io.blocks import run_block
 
-    _tune_malloc()
+    tune_malloc()   # dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 (rotcli.io.malloc)
     return run_block(path, start, end, first_line, layout, recipe.make())
 
 

@@ -47,6 +47,7 @@ typedef unsigned __int128 u128;
 
 static u128 P10[39];      /* 10^0 .. 10^38 as 128-bit integers */
 static double D10[23];    /* 10^0 .. 10^22, exact doubles */
+static uint64_t U10[20];  /* 10^0 .. 10^19 */
 
 static void init_tables(void) {
     u128 p = 1;
@@ -55,6 +56,7 @@ static void init_tables(void) {
         P10[i] = p;
         p *= 10;
     }
+    for (int i = 0; i < 20; i++) U10[i] = (uint64_t)P10[i];
     for (int i = 0; i < 23; i++) {
         D10[i] = d;
         d *= 10.0;   /* exact up to 10^22 */
@@ -179,37 +181,61 @@ static const char DIG2[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/* Decimal digits of x, at least `width` (zero-padded), written at buf; returns the count. */
-static int write_u64(char *buf, uint64_t x, int width) {
-    char tmp[24];
-    int n = 0;
-    while (x >= 100) {
-        int r = (int)(x % 100);
-        x /= 100;
-        tmp[n++] = DIG2[2 * r + 1];
-        tmp[n++] = DIG2[2 * r];
-    }
-    if (x >= 10) {
-        tmp[n++] = DIG2[2 * x + 1];
-        tmp[n++] = DIG2[2 * x];
-    } else if (x > 0 || n == 0) {
-        tmp[n++] = (char)('0' + x);
-    }
-    while (n < width) tmp[n++] = '0';
-    for (int i = 0; i < n; i++) buf[i] = tmp[n - 1 - i];
-    return n;
+
+/* decimal digits of x (0 for x == 0) */
+static inline int ndigits_u64(uint64_t x) {
+    int n = ((64 - __builtin_clzll(x | 1)) * 1233) >> 12;   /* floor or floor-1 of log10 */
+    return n + (x >= U10[n]);
 }
 
-/* "ip.fp" with `nd` decimals (none and no point when nd == 0), sign first. */
-static int write_fixed(char *buf, int neg, uint64_t ip, uint64_t fp, int nd) {
-    int n = 0;
-    if (neg) buf[n++] = '-';
-    n += write_u64(buf + n, ip, 1);
-    if (nd > 0) {
-        buf[n++] = '.';
-        n += write_u64(buf + n, fp, nd);
+/* exactly 8 digits of x < 10^8 just before end: two independent halves */
+static inline void put8(char *end, uint32_t x) {
+    uint32_t hi = x / 10000, lo = x - hi * 10000;
+    uint32_t a = hi / 100, b = hi - a * 100, c = lo / 100, d = lo - c * 100;
+    memcpy(end - 8, DIG2 + 2 * a, 2);
+    memcpy(end - 6, DIG2 + 2 * b, 2);
+    memcpy(end - 4, DIG2 + 2 * c, 2);
+    memcpy(end - 2, DIG2 + 2 * d, 2);
+}
+
+/* the low n digits of x (zero-padded) written just before end; returns x / 10^n */
+static inline uint64_t put_low(char *end, uint64_t x, int n) {
+    while (n >= 8) {
+        uint64_t q = x / 100000000;
+        put8(end, (uint32_t)(x - q * 100000000));
+        end -= 8;
+        x = q;
+        n -= 8;
     }
-    return n;
+    while (n >= 2) {
+        uint64_t q = x / 100;
+        end -= 2;
+        memcpy(end, DIG2 + 2 * (x - q * 100), 2);
+        x = q;
+        n -= 2;
+    }
+    if (n) {
+        uint64_t q = x / 10;
+        *--end = (char)('0' + (x - q * 10));
+        x = q;
+    }
+    return x;
+}
+
+/* Q * 10^-p as "ip.fp" with p decimals (no point when p == 0), sign first; the length */
+static int write_scaled(char *buf, int neg, uint64_t Q, int p) {
+    int nq = ndigits_u64(Q);
+    int ni = nq > p ? nq - p : 1;
+    int len = neg + ni + (p ? p + 1 : 0);
+    char *end = buf + len;
+    uint64_t ip = put_low(end, Q, p);
+    if (p) {
+        end -= p;
+        *--end = '.';
+    }
+    put_low(end, ip, ni);
+    if (neg) buf[0] = '-';
+    return len;
 }
 
 /* repr(v) for 2^-13 <= |v| < 1e16 into buf; returns its length, or 0 when the
@@ -233,40 +259,60 @@ static int repr_fixed_range(double v, char *buf) {
     int fl = (e2 * 78913) >> 18;              /* floor(e2 * log10(2)) */
     int j = 17 - fl;                          /* 2 .. 21 */
     if (j > 21 || j < 0) return 0;
-    u128 Nv = V * P10[j], Nu = U * P10[j], Nl = L * P10[j];   /* < 2^125 */
+    u128 Nv, Nu, Nl;                          /* < 2^125 */
+    if (j <= 19) {   /* 64 x 64 -> 128 bits: one multiply each */
+        uint64_t pj = U10[j];
+        Nv = (u128)(uint64_t)V * pj; Nu = (u128)(uint64_t)U * pj; Nl = (u128)(uint64_t)L * pj;
+    } else {
+        Nv = V * P10[j]; Nu = U * P10[j]; Nl = L * P10[j];
+    }
     u128 mask = ((u128)1 << S) - 1;
     uint64_t b = (uint64_t)(Nu >> S);
     if (!incl && (Nu & mask) == 0) b--;
     uint64_t a = (uint64_t)(Nl >> S);
     if ((Nl & mask) != 0 || !incl) a++;
-    /* fewest digits: the largest 10^t with a multiple in [a, b] */
+    /* fewest digits: the largest 10^t with a multiple in [a, b]; then [A, B]
+     * are those multiples divided by 10^t (constant divisions only) */
     int t = 0;
-    uint64_t P = 1;
+    uint64_t A = a, B = b;
     while (t < 19) {
-        uint64_t P2 = P * 10;
-        if ((b / P2) * P2 < a) break;
-        P = P2;
+        uint64_t B2 = B / 10, A2 = (A + 9) / 10;
+        if (B2 < A2) break;
+        A = A2;
+        B = B2;
         t++;
     }
-    /* the multiple of P nearest to x = Nv / 2^S (ties to even), kept in [a, b] */
-    uint64_t xi = (uint64_t)(Nv >> S);
-    u128 fr = Nv & mask, half = (u128)1 << (S - 1);
-    uint64_t q = xi / P, R = xi % P;
-    int up;
-    if (2 * R + 2 <= P) up = 0;
-    else if (2 * R > P) up = 1;
-    else if (2 * R == P) up = fr != 0 ? 1 : (int)(q & 1);
-    else up = fr > half ? 1 : fr < half ? 0 : (int)(q & 1);    /* 2R + 1 == P */
-    uint64_t D = (q + (uint64_t)up) * P;
-    if (D > b) D -= P;
-    if (D < a) D += P;
-    /* D * 10^-j, with j - t decimals (at least one: repr writes "12.0") */
-    uint64_t pj = (uint64_t)P10[j];
-    uint64_t ip = D / pj, fp = D % pj;
-    if (ip >= 10000000000000000ULL) return 0;   /* rounds to 1e16: exponent notation */
+    uint64_t c = A;
+    if (B > A) {   /* several: the one nearest to x = Nv / 2^S (ties to even) */
+        uint64_t xi = (uint64_t)(Nv >> S);
+        u128 fr = Nv & mask, half = (u128)1 << (S - 1);
+        uint64_t P = U10[t];
+        uint64_t q = xi / P, R = xi - q * P;
+        int up;
+        if (2 * R + 2 <= P) up = 0;
+        else if (2 * R > P) up = 1;
+        else if (2 * R == P) up = fr != 0 ? 1 : (int)(q & 1);
+        else up = fr > half ? 1 : fr < half ? 0 : (int)(q & 1);    /* 2R + 1 == P */
+        c = q + (uint64_t)up;
+        if (c > B) c--;
+        if (c < A) c++;
+    }
+    /* c * 10^-(j - t): no trailing zero in c (else a multiple of 10^(t+1) was in [a, b]) */
     int nd = j - t;
-    if (nd <= 0) return write_fixed(buf, neg, ip, 0, 1);
-    return write_fixed(buf, neg, ip, fp / P, nd);
+    if (nd <= 0) {   /* an integer: its digits, then ".0" (repr writes "12.0") */
+        int nq = ndigits_u64(c) - nd;
+        if (nq > 16) return 0;                       /* 1e16 and up: exponent notation */
+        int len = neg + nq;
+        char *end = buf + len;
+        for (int z = 0; z < -nd; z++) *--end = '0';
+        put_low(end, c, nq + nd);
+        if (neg) buf[0] = '-';
+        buf[len] = '.';
+        buf[len + 1] = '0';
+        return len + 2;
+    }
+    if (ndigits_u64(c) - nd > 16) return 0;
+    return write_scaled(buf, neg, c, nd);
 }
 
 /* '%.Nf' % v (0 <= p <= 22, finite v) into buf; returns the length, or 0 when
@@ -295,11 +341,7 @@ static int fixed(double v, int p, char *buf) {
     if (q >> 64) return 0;
     uint64_t Q = (uint64_t)q;
     if (Q == 0) neg = 0;                        /* no negative zero */
-    if (p <= 19) {
-        uint64_t pp = (uint64_t)P10[p];
-        return write_fixed(buf, neg, Q / pp, Q % pp, p);
-    }
-    return write_fixed(buf, neg, 0, Q, p);      /* 10^p > 2^64 > Q */
+    return write_scaled(buf, neg, Q, p);
 }
 
 #define SLOT 48   /* bytes per formatted value: '%.22f' of a 64-bit integer part fits */
@@ -590,6 +632,249 @@ out:
     return result;
 }
 
+/* ------------------------------------------------------------------ affine() */
+
+#define MAXK 8
+
+/* What affine() was asked to do, and how far it got (so that it can stop when
+ * the output is full, grow it with the GIL, and go on). */
+typedef struct {
+    const char *buf;
+    Py_ssize_t L;
+    int delim, need, max_fields, k, m, npc, divide, precision, dc;
+    char dsep, sep;
+    const int32_t *cols, *pc;
+    const double *M, *pre, *post;
+    double scale;
+    int64_t *f;
+    Py_ssize_t ls, pv, olen, n;   /* next line, first byte not yet copied, output length, rows */
+} AffineJob;
+
+enum { AFF_DONE = 0, AFF_DECLINED = 1, AFF_FULL = 2 };
+
+/* Field spans of the line [ls, le) into job->f (raw start, raw end, value
+ * start, value end per field, as parse() does); 0 when a field is missing or
+ * the line has more fields than max_fields. */
+static int split_fields(AffineJob *job, Py_ssize_t ls, Py_ssize_t le) {
+    const char *buf = job->buf;
+    int64_t *f = job->f;
+    int j = 0, need = job->need;
+    Py_ssize_t rest = -1;   /* where the fields after `need` begin; -1: there are none */
+    if (job->delim < 0) {
+        Py_ssize_t p = ls;
+        while (j <= need) {
+            while (p < le && (buf[p] == ' ' || buf[p] == '\t')) p++;
+            if (p >= le) break;
+            Py_ssize_t s = p;
+            while (p < le && buf[p] != ' ' && buf[p] != '\t') p++;
+            f[4 * j] = f[4 * j + 2] = s;
+            f[4 * j + 1] = f[4 * j + 3] = p;
+            j++;
+        }
+        rest = p;
+    } else {
+        const char dl = (char)job->delim;
+        Py_ssize_t p = ls;
+        while (j <= need) {
+            Py_ssize_t s = p, e = p;
+            while (e < le && buf[e] != dl) e++;
+            Py_ssize_t vs = s, ve = e;
+            while (vs < ve && (buf[vs] == ' ' || buf[vs] == '\t')) vs++;
+            while (ve > vs && (buf[ve - 1] == ' ' || buf[ve - 1] == '\t')) ve--;
+            f[4 * j] = s; f[4 * j + 1] = e; f[4 * j + 2] = vs; f[4 * j + 3] = ve;
+            j++;
+            if (e >= le) { p = -1; break; }
+            p = e + 1;
+        }
+        rest = p;
+    }
+    if (j <= need) return 0;
+    if (job->max_fields >= 0 && rest >= 0) {   /* count the fields after `need` */
+        int nf = j;
+        if (job->delim < 0) {
+            for (Py_ssize_t p = rest; p < le; p++)
+                if (buf[p] != ' ' && buf[p] != '\t' && (buf[p - 1] == ' ' || buf[p - 1] == '\t'))
+                    nf++;
+        } else {
+            nf++;
+            for (Py_ssize_t p = rest; p < le; p++) nf += buf[p] == (char)job->delim;
+        }
+        if (nf > job->max_fields) return 0;
+    }
+    return j <= job->max_fields || job->max_fields < 0;
+}
+
+/* Lines from job->ls on into out[0, cap), without the GIL. */
+static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
+    const char *buf = job->buf;
+    const Py_ssize_t L = job->L;
+    const int k = job->k, m = job->m;
+    const int64_t *f = job->f;
+    double x[MAXK], y[MAXK];
+    while (job->ls < L) {
+        Py_ssize_t ls = job->ls;
+        const char *nlp = memchr(buf + ls, '\n', (size_t)(L - ls));
+        Py_ssize_t nl = nlp - buf;
+        Py_ssize_t le = (nl > ls && buf[nl - 1] == '\r') ? nl - 1 : nl;
+        Py_ssize_t i = ls;
+        while (i < le && (buf[i] == ' ' || buf[i] == '\t')) i++;
+        if ((le > ls && buf[ls] == '#') || i == le) {   /* comment or blank: passthrough */
+            job->ls = nl + 1;
+            continue;
+        }
+        if (!split_fields(job, ls, le)) return AFF_DECLINED;
+        for (int c = 0; c < k; c++) {
+            const int32_t col = job->cols[c];
+            if (parse_number(buf + f[4 * col + 2], buf + f[4 * col + 3], job->dsep, &x[c]) != NUM_OK)
+                return AFF_DECLINED;
+            if (job->pre) x[c] = x[c] - job->pre[c];
+        }
+        for (int r = 0; r < m; r++) {   /* the order of rotcli.math.steps */
+            const double *row = job->M + r * k;
+            double acc = x[0] * row[0];
+            for (int c = 1; c < k; c++) acc = acc + x[c] * row[c];
+            if (job->scale != 1.0) acc = job->divide ? acc / job->scale : acc * job->scale;
+            if (job->post) acc = acc + job->post[r];
+            y[r] = acc;
+        }
+        /* the lines since the last row, then this row by the pieces */
+        if (job->olen + (nl + 1 - job->pv) + (Py_ssize_t)m * SLOT + job->npc > cap) return AFF_FULL;
+        char *w = out + job->olen;
+        memcpy(w, buf + job->pv, (size_t)(ls - job->pv));
+        w += ls - job->pv;
+        for (int q = 0; q < job->npc; q++) {
+            int kind = job->pc[3 * q], a = job->pc[3 * q + 1], b = job->pc[3 * q + 2];
+            if (kind == 0) {
+                Py_ssize_t sa = a == -1 ? ls : a == -2 ? nl + 1 : f[a];
+                Py_ssize_t sb = b == -1 ? ls : b == -2 ? nl + 1 : f[b];
+                memcpy(w, buf + sa, (size_t)(sb - sa));
+                w += sb - sa;
+            } else if (kind == 1) {
+                int len = format_value(y[a], job->precision, w);
+                if (len == 0) return AFF_DECLINED;
+                if (job->dc) for (int t = 0; t < len; t++) if (w[t] == '.') w[t] = ',';
+                w += len;
+            } else {
+                *w++ = job->sep;
+            }
+        }
+        job->olen = w - out;
+        job->pv = job->ls = nl + 1;
+        job->n++;
+    }
+    if (job->olen + (L - job->pv) > cap) return AFF_FULL;
+    memcpy(out + job->olen, buf + job->pv, (size_t)(L - job->pv));
+    job->olen += L - job->pv;
+    job->pv = L;
+    return AFF_DONE;
+}
+
+/* affine(data, delim, decimal_comma, columns, need, max_fields, pieces, matrix, m,
+ *        pre, scale, divide, post, precision, sep) -> (bytes, rows) or None
+ *
+ * parse() and assemble() in one pass, with the map of rotcli.math.steps in
+ * between: d = x - pre (when pre is not empty), p_i = ((M_i0*d_0 + M_i1*d_1) +
+ * M_i2*d_2) ..., p_i *= scale (or /= scale when divide; nothing when scale == 1),
+ * p_i += post_i (when post is not empty).  pieces: int32 triples (kind, a, b)
+ * as in assemble(), but a and b are the plan's own cuts (-1 line start, -2 line
+ * end after the terminator, 4*j + edge).  None: declined (the same conditions
+ * as parse(), plus any number parse() would leave to float() and any value
+ * the kernel's formatter leaves to Python): the two-step paths take the chunk.
+ * The output is written straight into the bytes object returned (grown with
+ * the GIL when a chunk's text gets longer than 1.5 times its input). */
+static PyObject *k_affine(PyObject *self, PyObject *args) {
+    Py_buffer data, colb, pieceb, matb, preb, postb;
+    AffineJob job;
+    memset(&job, 0, sizeof job);
+    int dc, sep;
+    if (!PyArg_ParseTuple(args, "y*iiy*iiy*y*iy*diy*ii", &data, &job.delim, &dc, &colb, &job.need,
+                          &job.max_fields, &pieceb, &matb, &job.m, &preb, &job.scale, &job.divide,
+                          &postb, &job.precision, &sep))
+        return NULL;
+    job.buf = data.buf;
+    job.L = data.len;
+    job.cols = colb.buf;
+    job.k = (int)(colb.len / 4);
+    job.pc = pieceb.buf;
+    job.npc = (int)(pieceb.len / 12);
+    job.M = matb.buf;
+    job.pre = preb.len ? preb.buf : NULL;
+    job.post = postb.len ? postb.buf : NULL;
+    job.dc = dc;
+    job.dsep = dc ? ',' : '.';
+    job.sep = (char)sep;
+    PyObject *out = NULL, *result = NULL;
+    int status = AFF_DECLINED;
+    if (job.k < 1 || job.k > MAXK || job.m < 1 || job.m > MAXK ||
+            matb.len != (Py_ssize_t)(8 * job.m * job.k) || job.need < 0 ||
+            (job.pre && preb.len != 8 * job.k) || (job.post && postb.len != 8 * job.m)) {
+        PyErr_SetString(PyExc_ValueError, "affine: bad matrix, offsets or column count");
+        goto done;
+    }
+    job.f = malloc(sizeof(int64_t) * 4 * (size_t)(job.need + 1));
+    if (!job.f) { PyErr_NoMemory(); goto done; }
+    const char *buf = job.buf;
+    Py_ssize_t L = job.L;
+    if (L == 0 || buf[L - 1] != '\n' || memchr(buf, '"', (size_t)L) != NULL) {
+        result = Py_None;
+        Py_INCREF(result);
+        goto done;
+    }
+    Py_ssize_t cap = L + L / 2 + 4096;
+    out = PyBytes_FromStringAndSize(NULL, cap);
+    while (out) {
+        char *obuf = PyBytes_AS_STRING(out);
+        Py_BEGIN_ALLOW_THREADS
+        status = affine_lines(&job, obuf, cap);
+        Py_END_ALLOW_THREADS
+        if (status != AFF_FULL) break;
+        cap *= 2;
+        if (_PyBytes_Resize(&out, cap) < 0) break;   /* out is NULL then */
+    }
+    if (!out) goto done;
+    if (status == AFF_DECLINED) {
+        result = Py_None;
+        Py_INCREF(result);
+    } else if (_PyBytes_Resize(&out, job.olen) == 0) {
+        result = Py_BuildValue("(On)", out, job.n);
+    }
+done:
+    Py_XDECREF(out);
+    free(job.f);
+    PyBuffer_Release(&data); PyBuffer_Release(&colb); PyBuffer_Release(&pieceb);
+    PyBuffer_Release(&matb); PyBuffer_Release(&preb); PyBuffer_Release(&postb);
+    return result;
+}
+
+/* count_lines(data) -> the number of b"\n" bytes, eight bytes at a time */
+static PyObject *k_count_lines(PyObject *self, PyObject *args) {
+    Py_buffer data;
+    if (!PyArg_ParseTuple(args, "y*", &data)) return NULL;
+    const unsigned char *p = data.buf;
+    Py_ssize_t len = data.len, i = 0, count = 0;
+    const uint64_t low7 = 0x7f7f7f7f7f7f7f7fULL, nls = 0x0a0a0a0a0a0a0a0aULL;
+    Py_BEGIN_ALLOW_THREADS
+    while (i + 8 <= len) {
+        /* up to 255 words per byte-wise sum: each byte of acc counts to at most 255 */
+        uint64_t acc = 0;
+        Py_ssize_t stop = i + 8 * 255 < len ? i + 8 * 255 : len;
+        for (; i + 8 <= stop; i += 8) {
+            uint64_t w;
+            memcpy(&w, p + i, 8);
+            w ^= nls;                                   /* a newline byte is now 0 */
+            uint64_t t = ((w & low7) + low7) | w;       /* high bit clear only for 0 bytes */
+            acc += (~t >> 7) & 0x0101010101010101ULL;
+        }
+        /* bytes -> 16-bit lanes (each <= 510), then the sum of the four lanes */
+        acc = (acc & 0x00ff00ff00ff00ffULL) + ((acc >> 8) & 0x00ff00ff00ff00ffULL);
+        count += (Py_ssize_t)((acc * 0x0001000100010001ULL) >> 48);
+    }
+    for (; i < len; i++) count += p[i] == '\n';
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&data);
+    return PyLong_FromSsize_t(count);
+}
+
 /* format(values float64 buffer, precision, decimal_comma) -> list of str
  * (the kernel's formatter alone, for tests and the formatting benchmark). */
 static PyObject *k_format(PyObject *self, PyObject *args) {
@@ -641,6 +926,8 @@ static PyObject *k_check_format(PyObject *self, PyObject *args) {
 static PyMethodDef methods[] = {
     {"parse", k_parse, METH_VARARGS, "Split and parse a chunk (see the C source)."},
     {"assemble", k_assemble, METH_VARARGS, "Format new values and rebuild a chunk."},
+    {"count_lines", k_count_lines, METH_VARARGS, "Newlines in a buffer."},
+    {"affine", k_affine, METH_VARARGS, "Parse, map and rebuild a chunk in one pass."},
     {"format", k_format, METH_VARARGS, "The kernel's number texts (None: Python formats it)."},
     {"check_format", k_check_format, METH_VARARGS, "Kernel texts against Python's, in bulk."},
     {NULL, NULL, 0, NULL},

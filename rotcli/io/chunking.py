@@ -13,33 +13,60 @@ path
 
 from __future__ import annotations
 
-from rotcli.io.compiled import CompiledPath, engine_name
+from rotcli.io.compiled import AffinePath, CompiledPath, engine_name, kernel_module
 from rotcli.io.layout import MAX_LINE, Layout, Reader, line_too_long
 from rotcli.io.reference import ReferencePath
 from rotcli.io.vectorized import NumpyPath
+from rotcli.math.steps import AffineSteps
 
-__all__ = ["CHUNK_SIZE", "chunks", "engine_paths"]
+__all__ = ["CHUNK_SIZE", "chunks", "count_lines", "engine_paths"]
 
+_kernel = kernel_module()
 CHUNK_SIZE = 1 << 20  # 1 MiB: measured fastest with two workers (bench_engine.py)
 
 
+def count_lines(data) -> int:
+    """The newlines in ``data`` (the kernel's word-at-a-time count when it is built;
+    ``bytes.count`` is a byte loop).
+
+    Examples
+    --------
+    >>> count_lines(b"a\\nb\\n\\nc")
+    3
+    """
+    if _kernel is not None:
+        return _kernel.count_lines(data)
+    return data.count(b"\n")
+
+
 def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE, *, first_line: int = 1,
-           source: str | None = None, max_line: int | None = None):
+           source: str | None = None, max_line: int | None = None, numbered: bool = False):
     """Cut ``buf`` plus the rest of ``reader`` into chunks of whole lines.
 
     A last line without a newline is a chunk of its own; a line longer than
     ``size`` makes a longer chunk, read in geometrically growing steps (linear
     time); a line longer than ``max_line`` (default :data:`MAX_LINE`, 64 MiB)
     is a DataError naming it (``first_line`` is the number of ``buf``'s first line).
+    ``numbered``: yield ``(chunk, number of its first line)`` pairs (each chunk's
+    lines are counted once, here).
 
     Examples
     --------
     >>> import io
     >>> list(chunks(Reader(io.BytesIO(b"c\\nd")), b"a\\nb\\n", 4))
     [b'a\\nb\\n', b'c\\n', b'd']
+    >>> list(chunks(Reader(io.BytesIO(b"c\\nd")), b"a\\nb\\n", 4, numbered=True))
+    [(b'a\\nb\\n', 1), (b'c\\n', 3), (b'd', 4)]
     """
     limit = MAX_LINE if max_line is None else max_line
     line = first_line
+
+    def item(chunk):
+        nonlocal line
+        first = line
+        line += count_lines(chunk)
+        return (chunk, first) if numbered else chunk
+
     want = size
     while True:
         if len(buf) < want and not reader.eof:
@@ -56,33 +83,36 @@ def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE, *, first_line: in
             cut = buf.rfind(b"\n") + 1
         if reader.eof and len(buf) <= size:
             if cut:
-                yield buf[:cut] if cut < len(buf) else buf
+                yield item(buf[:cut] if cut < len(buf) else buf)
             if cut < len(buf):
-                yield buf[cut:]   # last line without a newline: its own (reference-path) chunk
+                yield item(buf[cut:])   # last line without a newline: its own (reference-path) chunk
             return
         if cut == 0:   # a line longer than the chunk
             if len(buf) > limit:
                 raise line_too_long(source, line, limit)
             if reader.eof:
-                yield buf
+                yield item(buf)
                 return
             want = min(max(2 * len(buf), len(buf) + size), limit + 1)
             continue
         want = size
-        chunk = buf[:cut]
-        line += chunk.count(b"\n")
-        yield chunk
+        yield item(buf[:cut])
         buf = buf[cut:]
 
 
-def engine_paths(layout: Layout, path: str = "auto") -> list:
+def engine_paths(layout: Layout, path: str = "auto", steps: AffineSteps | None = None) -> list:
     """The paths tried on each chunk, fastest first; the reference path is last.
 
-    ``path``: ``"auto"`` (the compiled path when :func:`engine_name` is
+    ``path``: ``"auto"`` (the compiled paths when :func:`engine_name` is
     ``"compiled"``), ``"numpy"`` (no compiled path) or ``"slow"`` (reference only).
+    With the sink's ``steps`` (:meth:`~rotcli.io.sink.PointSink.affine_steps`) the
+    kernel's one-pass :class:`~rotcli.io.compiled.AffinePath` comes first: it
+    returns a finished ``ChunkOut`` instead of rows for the sink.
     """
     paths = []
     if path == "auto" and engine_name() == "compiled":
+        if steps is not None:
+            paths.append(AffinePath(layout, steps))
         paths.append(CompiledPath(layout))
     if path != "slow":
         paths.append(NumpyPath(layout))

@@ -25,14 +25,16 @@ import numpy as np
 
 from rotcli.io.layout import Layout
 from rotcli.io.plan import LINE_END, LINE_START, SRC, cut
-from rotcli.io.sink import ChunkRows
+from rotcli.io.sink import ChunkOut, ChunkRows
+from rotcli.math.steps import AffineSteps
 
 try:
     from rotcli.io import _kernel
 except ImportError:   # not built (no C compiler at install time)
     _kernel = None
 
-__all__ = ["CompiledPath", "CompiledRows", "engine_name", "kernel_available"]
+__all__ = ["AffinePath", "CompiledPath", "CompiledRows", "engine_name", "kernel_available",
+           "kernel_module"]
 
 
 def kernel_available() -> bool:
@@ -58,6 +60,17 @@ def engine_name() -> str:
     if wanted == "numpy" or _kernel is None:
         return "numpy"
     return "compiled"
+
+
+def kernel_module():
+    """The kernel module when :func:`engine_name` is ``"compiled"``, else None.
+
+    Examples
+    --------
+    >>> (kernel_module() is None) == (engine_name() == "numpy")
+    True
+    """
+    return _kernel if engine_name() == "compiled" else None
 
 
 class CompiledRows(ChunkRows):
@@ -133,3 +146,45 @@ class CompiledPath:
         if n < 0:
             return None
         return CompiledRows(self, data, values[:n], lines[:n] + first_line, bounds[:n])
+
+
+class AffinePath:
+    """The kernel's one pass for an affine map (:class:`~rotcli.math.steps.AffineSteps`):
+    split, parse, map and rebuild a chunk without numpy arrays in between.
+
+    ``parse`` returns the finished :class:`~rotcli.io.sink.ChunkOut` (the sink's
+    work done here, in the steps' arithmetic order), or None when the kernel
+    declines the chunk (then the two-step paths take it).
+    """
+
+    name = "affine"
+
+    def __init__(self, layout: Layout, steps: AffineSteps):
+        if steps.k != layout.k:
+            raise ValueError(f"steps for {steps.k} coordinates, layout has {layout.k}")
+        self.layout, self.steps = layout, steps
+        pieces = layout.plan.pieces(steps.m)   # checks m for in-place edits
+        if layout.has_header and layout.edit.mode != "inplace" and \
+                len(layout.edit.new_names) != steps.m:
+            raise ValueError(f"{len(layout.edit.new_names)} new_names for {steps.m} output columns")
+        self._pieces = np.array([(p.kind, p.a, p.b) for p in pieces], np.int32)
+        fields = [c >> 2 for p in pieces if p.kind == SRC for c in (p.a, p.b) if c >= 0]
+        self._need = max([layout.need] + fields)
+        self._columns = np.array(layout.columns, np.int32)
+        self._matrix = np.ascontiguousarray(steps.matrix, np.float64)
+        self._pre = b"" if steps.pre is None else np.ascontiguousarray(steps.pre).tobytes()
+        self._post = b"" if steps.post is None else np.ascontiguousarray(steps.post).tobytes()
+
+    def parse(self, data: bytes, first_line: int) -> ChunkOut | None:
+        lay, st = self.layout, self.steps
+        delim = -1 if lay.delimiter is None else lay.delimiter[0]
+        most = lay.max_fields
+        prec = lay.options.precision
+        got = _kernel.affine(data, delim, int(lay.options.decimal_comma), self._columns,
+                             self._need, -1 if most is None else int(most), self._pieces,
+                             self._matrix, st.m, self._pre, st.scale, int(st.divide), self._post,
+                             -1 if prec is None else int(prec), lay.sep[0])
+        if got is None:
+            return None
+        out, rows = got
+        return ChunkOut(out, rows, [], [], self.name)

@@ -39,7 +39,8 @@ data line / row
 coordinate fields
     The ``k`` fields given to ``transform`` (``columns``, or the defaults).
 path
-    An object with ``name`` and ``parse(chunk, first_line) -> ChunkRows | None``.
+    An object with ``name`` and ``parse(chunk, first_line) -> ChunkRows | None``
+    (or a finished ``ChunkOut``, when the path did the sink's work itself).
 """
 
 from __future__ import annotations
@@ -57,10 +58,11 @@ import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths
-from rotcli.io.compiled import CompiledPath
+from rotcli.io.compiled import AffinePath, CompiledPath
 from rotcli.io.atomic import check_not_input, open_output
 from rotcli.io.layout import Reader, read_prologue
 from rotcli.io.lines import is_blank, is_comment
+from rotcli.io.malloc import tune_malloc
 from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, ColumnEdit,
                                PointFileOptions, RowResult, Summary, check_delimiter, open_source,
                                source_name)
@@ -91,6 +93,8 @@ class _Run:
     def chunk(self, data: bytes, first_line: int) -> ChunkOut:
         for path in self.paths:
             rows = path.parse(data, first_line)
+            if isinstance(rows, ChunkOut):   # a path that did the sink's work (AffinePath)
+                return rows
             if rows is not None:
                 return self.sink.chunk(rows)
         raise AssertionError("the reference path takes every chunk")
@@ -131,21 +135,24 @@ class _Run:
             if self.progress is not None:
                 self.progress(consumed)
 
-        todo = chunks(reader, rest, self.chunk_size, first_line=lineno, source=self.name)
+        todo = chunks(reader, rest, self.chunk_size, first_line=lineno, source=self.name,
+                      numbered=True)
         # Read ahead before choosing threads or forked processes: a fork must
         # come before any thread starts, and is worth it only for big inputs.
         ahead = list(itertools.islice(todo, _PROCESSES_AFTER))
-        pool, submit, depth = self._executor(big=len(ahead) == _PROCESSES_AFTER)
+        big = len(ahead) == _PROCESSES_AFTER
+        if big:   # chunk buffers reused, not faulted in afresh (rotcli.io.malloc)
+            tune_malloc()
+        pool, submit, depth = self._executor(big=big)
         with pool:
             try:
-                for chunk in itertools.chain(ahead, todo):
+                for chunk, first in itertools.chain(ahead, todo):
                     if self.workers:
-                        fut = submit(chunk, lineno)
+                        fut = submit(chunk, first)
                     else:   # synchronous (profiling, debugging)
                         fut = Future()
-                        fut.set_result(self.chunk(chunk, lineno))
+                        fut.set_result(self.chunk(chunk, first))
                     pending.append((fut, len(chunk)))
-                    lineno += chunk.count(b"\n")
                     if len(pending) >= depth:
                         emit(pending.popleft())
                 while pending:
@@ -265,9 +272,9 @@ def run_points(
                 on_columns(lay.k, labels)
             if progress is not None:
                 progress(pro.consumed)
-            paths = engine_paths(lay, _path)
+            paths = engine_paths(lay, _path, sink.affine_steps())
             # the kernel works without the GIL: threads suffice, no fork
-            fork = processes and not isinstance(paths[0], CompiledPath)
+            fork = processes and not isinstance(paths[0], (AffinePath, CompiledPath))
             run = _Run(name, sink, paths, report, progress, stats, _workers, _chunk_size, fork)
             rows, skipped, warned = run.stream(reader, pro.rest, pro.lineno, out, pro.head,
                                                pro.consumed)

@@ -46,6 +46,7 @@ import numpy as np
 
 from rotcli.io.layout import Layout
 from rotcli.io.records import RowResult
+from rotcli.math.steps import AffineSteps, PointMap
 
 __all__ = ["ChunkRows", "ChunkOut", "PointSink", "TransformSink"]
 
@@ -121,6 +122,12 @@ class PointSink:
     def start(self, layout: Layout) -> None:
         """Called once the layout is known, before any chunk."""
 
+    def affine_steps(self) -> AffineSteps | None:
+        """After :meth:`start`: the steps when :meth:`chunk` is nothing but every row
+        mapped by them and rewritten by the edit plan (then the engine may do it in
+        one pass, :class:`~rotcli.io.compiled.AffinePath`); default None."""
+        return None
+
     def chunk(self, rows: ChunkRows) -> ChunkOut:
         """Turn one chunk's rows into output (may run in a worker)."""
         raise NotImplementedError
@@ -140,9 +147,15 @@ class TransformSink(PointSink):
     def __init__(self, transform: Callable):
         self.transform = transform
         self.layout: Layout | None = None
+        self._steps: AffineSteps | None = None
 
     def start(self, layout: Layout) -> None:
         self.layout = layout
+        if isinstance(self.transform, PointMap):
+            self._steps = self.transform.affine_steps(layout.k)
+
+    def affine_steps(self) -> AffineSteps | None:
+        return self._steps
 
     def chunk(self, rows: ChunkRows) -> ChunkOut:
         if len(rows.values) == 0:   # only passthrough lines: no transform call

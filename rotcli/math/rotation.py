@@ -33,6 +33,7 @@ from rotcli.math import forms as _forms
 from rotcli.math import opk as _opk
 from rotcli.math import quaternion as _q
 from rotcli.math.similarity import Similarity
+from rotcli.math.steps import matrix_product
 from rotcli.math.units import AngleUnit, from_radians, to_radians, wrap_half_open
 
 __all__ = ["Rotation", "Similarity"]
@@ -304,7 +305,7 @@ class Rotation:
         if inverse:
             m = np.swapaxes(m, -1, -2)
         if m.shape[0] == 1:
-            return _apply_one(m[0], pts)
+            return matrix_product(m[0], pts)
         if pts.ndim == 2 and pts.shape[0] != m.shape[0]:
             raise ValueError(f"points: {m.shape[0]} rotations need {m.shape[0]} points, "
                              f"got {pts.shape[0]}")
@@ -313,29 +314,6 @@ class Rotation:
     def __repr__(self) -> str:
         n = "1" if self._single else str(self._matrix.shape[0])
         return f"Rotation(n={n}, matrix={self.as_matrix().tolist()!r})"
-
-
-def _apply_one(r: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """``R·x`` for every point, written out: ``out_i = (r_i0·x + r_i1·y) + r_i2·z``.
-
-    numpy's elementwise products and sums round each operation once, the same
-    way for every point, so a point's result does not depend on how many points
-    come with it.  (``pts @ R.T`` does not guarantee that: BLAS kernels use fused
-    multiply-adds for some batch sizes and not for others, so one row alone and
-    the same row among many could differ in the last bit -- and a file's
-    digits would depend on how it was chunked, or on the machine that ran it.)
-    """
-    dim = r.shape[0]
-    cols = [pts[..., j] for j in range(dim)]
-    out = np.empty(pts.shape, dtype=np.float64)
-    term = np.empty(pts.shape[:-1], dtype=np.float64)
-    for i in range(dim):
-        acc = out[..., i]
-        np.multiply(cols[0], r[i, 0], out=acc)
-        for j in range(1, dim):
-            np.multiply(cols[j], r[i, j], out=term)
-            np.add(acc, term, out=acc)
-    return out
 
 
 def _units(units, degrees: bool | None) -> AngleUnit | str:

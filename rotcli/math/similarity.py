@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rotcli.errors import DataError
+from rotcli.math.steps import AffineSteps, PointMap
 
-__all__ = ["Similarity"]
+__all__ = ["Similarity", "SimilarityMap"]
 
 
 @dataclass(frozen=True)
@@ -77,14 +78,44 @@ class Similarity:
         if self.translation[2] != 0:
             raise DataError("2-D points take a translation with TZ = 0")
 
+    def steps(self, dim: int = 3, *, inverse: bool = False) -> AffineSteps | None:
+        """This similarity on ``dim``-D points as :class:`~rotcli.math.steps.AffineSteps`
+        (the arithmetic order every engine follows), or None for N paired rotations.
+
+        Forward: ``M = R``, ``×s``, ``+T``; inverse: ``−T``, ``M = Rᵀ``, ``÷s``.
+
+        Examples
+        --------
+        >>> from rotcli.math.rotation import Rotation
+        >>> st = Similarity(Rotation.from_opk([0, 0, 90]), translation=(10.0, 0.0, 0.0)).steps()
+        >>> st.post.tolist(), st.divide
+        ([10.0, 0.0, 0.0], False)
+        """
+        rot = self.rotation
+        if not rot.single:
+            return None
+        t = self.translation
+        if dim == 2:
+            self.check_dim(2)
+            t = t[:2]
+            r = rot.as_plane_matrix()
+        else:
+            r = rot.as_matrix()
+        if inverse:
+            return AffineSteps(r.T, pre=t, scale=self.scale, divide=True)
+        return AffineSteps(r, scale=self.scale, post=t)
+
     def apply(self, points, *, inverse: bool = False) -> np.ndarray:
         """Forward or inverse similarity on (N, 3) or (N, 2) points.
 
         For 2-D points the rotation must be about z and T's z must be 0
-        (:meth:`check_dim`).
+        (:meth:`check_dim`).  One rotation: the order of :meth:`steps`.
         """
         pts = np.asarray(points, dtype=np.float64)
         dim = pts.shape[-1]
+        steps = self.steps(dim, inverse=inverse) if dim in (2, 3) else None
+        if steps is not None:
+            return steps.apply(pts)
         t = self.translation
         if dim == 2:
             self.check_dim(2)
@@ -100,3 +131,34 @@ class Similarity:
             out *= self.scale
         out += t
         return out
+
+
+@dataclass(frozen=True)
+class SimilarityMap(PointMap):
+    """``similarity.apply(values, inverse=inverse)`` as a :class:`~rotcli.math.steps.PointMap`
+    (nan/inf coordinates give nan/inf without numpy warnings).
+
+    Examples
+    --------
+    >>> from rotcli.math.rotation import Rotation
+    >>> f = SimilarityMap(Similarity(Rotation.from_opk([0, 0, 90])), inverse=True)
+    >>> f(np.array([[0.0, 1.0, 0.0]])).round(12) + 0.0
+    array([[1., 0., 0.]])
+    >>> f.affine_steps(3).pre.tolist()
+    [0.0, 0.0, 0.0]
+    """
+
+    similarity: Similarity
+    inverse: bool = False
+
+    def __call__(self, values):
+        with np.errstate(invalid="ignore", over="ignore"):
+            return self.similarity.apply(values, inverse=self.inverse)
+
+    def affine_steps(self, k: int) -> AffineSteps | None:
+        if k not in (2, 3):
+            return None
+        try:
+            return self.similarity.steps(k, inverse=self.inverse)
+        except DataError:   # not for k-D points: calling the map says why, with its context
+            return None

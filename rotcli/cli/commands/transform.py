@@ -48,14 +48,10 @@ class TransformRecipe(Recipe):
     dims = (2, 3)
 
     def make(self):
-        similarity, inverse = self.similarity, self.inverse
+        # a PointMap: the engine can run its affine steps in the C kernel's one pass
+        from rotcli.math.similarity import SimilarityMap
 
-        def apply(values: np.ndarray) -> np.ndarray:
-            # nan/inf coordinates (read as numbers) give nan/inf out, without
-            # numpy's "invalid value encountered in matmul" on stderr.
-            with np.errstate(invalid="ignore", over="ignore"):
-                return similarity.apply(values, inverse=inverse)
-        return apply
+        return SimilarityMap(self.similarity, self.inverse)
 
     def check_columns(self, k: int, names, source: str) -> None:
         try:
