@@ -1,4 +1,5 @@
-"""Build of rotcli's optional C kernel (rotcli.io._kernel); everything else is in pyproject.toml.
+"""Build of rotcli's optional C kernel (rotcli.io._kernel, sources in rotcli/io/csrc/);
+everything else is in pyproject.toml.
 
 The kernel is built with the system C compiler when there is one.  If it cannot
 be built (no compiler, no Python headers), the install still succeeds and the
@@ -40,8 +41,11 @@ class OptionalBuildExt(build_ext):
 FLAGS = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math",
                                             "-std=gnu11"]
 
+SOURCES = [f"rotcli/io/csrc/{name}.c" for name in ("module", "tables", "twostep", "affine")]
+HEADERS = ["rotcli/io/csrc/numtext.h", "rotcli/io/csrc/kernel.h"]
+
 setup(
-    ext_modules=[Extension("rotcli.io._kernel", ["rotcli/io/_kernel.c"],
+    ext_modules=[Extension("rotcli.io._kernel", SOURCES, depends=HEADERS,
                            extra_compile_args=FLAGS, optional=True)],
     cmdclass={"build_ext": OptionalBuildExt},
 )

@@ -13,7 +13,7 @@ in exactly this order of IEEE double operations, each rounded once::
 so the forward similarity ``X = T + s·R·x`` is ``M = R``, ``post = T``, ``×s``,
 and its inverse ``x = Rᵀ·(X − T)/s`` is ``pre = T``, ``M = Rᵀ``, ``÷s``.  The
 numpy code here (:meth:`AffineSteps.apply`, :func:`matrix_product`) and the C
-kernel (``rotcli/io/_kernel.c``, built without fused multiply-add) perform the
+kernel (``rotcli/io/csrc/affine.c``, built without fused multiply-add) perform the
 same operations in the same order, so every engine gives the same bits, and a
 point's result does not depend on how many points come with it.  (``pts @ M.T``
 does not guarantee that: BLAS kernels fuse multiply-adds for some batch sizes

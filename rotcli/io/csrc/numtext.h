@@ -1,0 +1,380 @@
+/*
+ * Number text of rotcli's C kernel: parsing equal to Python's float(), and
+ * formatting equal to repr() and '%.Nf' (no negative zero).  Header-only
+ * (static inline) so that each part of the kernel inlines it in its loops.
+ *
+ * Exactness (the contract of rotcli.io.numtext):
+ *   - A number read equals Python's float() of its text.  Fast path: at most
+ *     19 significant digits w and a decimal exponent e; w <= 2^53, |e| <= 22
+ *     is one correctly rounded IEEE operation (Clinger), otherwise the exact
+ *     ratio w*10^e (or w/10^-e) is rounded with 128-bit integers.  Anything
+ *     else that matches the grammar (more digits, far exponents, inf, nan) is
+ *     parsed afterwards, with the GIL, by PyOS_string_to_double -- the very
+ *     function behind float(), locale-independent.
+ *   - Text written is repr(v) (precision < 0) or '%.Nf' % v, except that a
+ *     negative zero (and a negative value that rounds to zero) is written
+ *     without its sign.  repr: the shortest digits that read back to v, the
+ *     nearest of them to v, ties to even, found with exact 128-bit integer
+ *     arithmetic on the rounding interval; for 2^-13 <= |v| < 1e16 (Python's
+ *     fixed notation).  '%.Nf': the exact binary value m*2^e times 10^N,
+ *     rounded half-to-even with 128-bit integers (never rint(v*10^N)).
+ *     Values outside those ranges are formatted by PyOS_double_to_string,
+ *     the function behind repr() and '%'.
+ *   - No strtod or printf: nothing here depends on the C locale.
+ *   - Built with -ffp-contract=off: no fused multiply-add anywhere.
+ *
+ */
+
+#ifndef ROTCLI_NUMTEXT_H
+#define ROTCLI_NUMTEXT_H
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+typedef unsigned __int128 u128;
+
+/* powers of ten, filled by init_tables() (tables.c) when the module loads */
+extern u128 P10[39];      /* 10^0 .. 10^38 as 128-bit integers */
+extern double D10[23];    /* 10^0 .. 10^22, exact doubles */
+extern uint64_t U10[20];  /* 10^0 .. 10^19 */
+void init_tables(void);
+
+static inline int bitlen128(u128 x) {
+    uint64_t hi = (uint64_t)(x >> 64), lo = (uint64_t)x;
+    if (hi) return 128 - __builtin_clzll(hi);
+    if (lo) return 64 - __builtin_clzll(lo);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ parsing */
+
+/* num / den correctly rounded to a double (round half to even); num, den > 0,
+ * bitlen(den) <= 73 and the result a normal double. */
+static inline double ratio_to_double(u128 num, u128 den) {
+    int s = 55 - (bitlen128(num) - bitlen128(den));
+    u128 n2 = num, d2 = den;
+    if (s >= 0) n2 <<= s; else d2 <<= -s;
+    u128 q = n2 / d2, r = n2 % d2;          /* q in [2^54, 2^56) */
+    int drop = bitlen128(q) - 53;           /* 2 or 3 bits below the mantissa */
+    uint64_t mant = (uint64_t)(q >> drop);
+    u128 rem = q & (((u128)1 << drop) - 1), half = (u128)1 << (drop - 1);
+    if (rem > half || (rem == half && (r != 0 || (mant & 1)))) mant++;
+    return ldexp((double)mant, drop - s);
+}
+
+enum { NUM_OK = 0, NUM_LATER = 1, NUM_BAD = 2 };
+
+static inline int lower_eq(const char *p, const char *end, const char *word) {
+    size_t n = strlen(word);
+    if ((size_t)(end - p) != n) return 0;
+    for (size_t i = 0; i < n; i++) {
+        char c = p[i];
+        if (c >= 'A' && c <= 'Z') c += 32;
+        if (c != word[i]) return 0;
+    }
+    return 1;
+}
+
+/* w * 10^e10 with a sign, correctly rounded: NUM_OK, or NUM_LATER when the
+ * value needs float() (an exponent too far for the 128-bit ratio). */
+static inline int finish_number(uint64_t w, int e10, int neg, double *out) {
+    if (w == 0) {   /* 0, 0.000, 0e999: a signed zero */
+        *out = neg ? -0.0 : 0.0;
+        return NUM_OK;
+    }
+    double v;
+    if (w <= (1ULL << 53) && e10 >= -22 && e10 <= 22) {
+        v = e10 >= 0 ? (double)w * D10[e10] : (double)w / D10[-e10];
+    } else if (e10 >= 0 && e10 <= 19) {
+        v = ratio_to_double((u128)w * P10[e10], 1);
+    } else if (e10 < 0 && e10 >= -21) {
+        v = ratio_to_double(w, P10[-e10]);
+    } else {
+        return NUM_LATER;
+    }
+    *out = neg ? -v : v;
+    return NUM_OK;
+}
+
+/* Parse [p, end) by the grammar of rotcli.io.numtext.  NUM_OK: *out is
+ * float(text).  NUM_LATER: valid text whose value needs float() (with the
+ * GIL).  NUM_BAD: not a number (the chunk is declined). */
+static inline int parse_number(const char *p, const char *end, char dsep, double *out) {
+    int neg = 0;
+    if (p < end && (*p == '-' || *p == '+')) {
+        neg = *p == '-';
+        p++;
+    }
+    if (p < end && ((*p | 32) == 'i' || (*p | 32) == 'n')) {
+        if (lower_eq(p, end, "inf") || lower_eq(p, end, "infinity") || lower_eq(p, end, "nan"))
+            return NUM_LATER;
+        return NUM_BAD;
+    }
+    uint64_t w = 0;
+    int sig = 0, digits = 0, e10 = 0, inexact = 0;
+    while (p < end && (unsigned)(*p - '0') < 10) {
+        int d = *p - '0';
+        digits++;
+        if (sig < 19) {
+            if (sig || d) { w = w * 10 + d; sig++; }
+        } else {
+            e10++;          /* a digit beyond 19: the value needs float() */
+            inexact = 1;
+        }
+        p++;
+    }
+    if (p < end && *p == dsep) {
+        p++;
+        while (p < end && (unsigned)(*p - '0') < 10) {
+            int d = *p - '0';
+            digits++;
+            if (sig < 19) {
+                if (sig || d) { w = w * 10 + d; sig++; }
+                e10--;
+            } else {
+                inexact = 1;
+            }
+            p++;
+        }
+    }
+    if (!digits) return NUM_BAD;
+    if (p < end && (*p == 'e' || *p == 'E')) {
+        p++;
+        int eneg = 0, ed = 0;
+        long ev = 0;
+        if (p < end && (*p == '-' || *p == '+')) { eneg = *p == '-'; p++; }
+        while (p < end && (unsigned)(*p - '0') < 10) {
+            if (ev < 100000) ev = ev * 10 + (*p - '0');
+            ed++;
+            p++;
+        }
+        if (!ed) return NUM_BAD;
+        e10 += eneg ? -(int)ev : (int)ev;
+    }
+    if (p != end) return NUM_BAD;
+    if (inexact && w != 0) return NUM_LATER;
+    return finish_number(w, e10, neg, out);
+}
+
+/* A plain number -- [sign] digits [dsep digits], 1 to 19 digits -- starting at
+ * p and ending at `le` or at a byte equal to stop1 or stop2: its value (the
+ * same as parse_number's) and end; 0 for any other text (then the caller finds
+ * the field's end and uses parse_number). */
+static inline int plain_number(const char *buf, Py_ssize_t p, Py_ssize_t le, char stop1,
+                               char stop2, char dsep, Py_ssize_t *endp, double *out) {
+    Py_ssize_t q = p;
+    int neg = 0;
+    if (q < le && (buf[q] == '-' || buf[q] == '+')) {
+        neg = buf[q] == '-';
+        q++;
+    }
+    uint64_t w = 0;
+    Py_ssize_t d0 = q;
+    unsigned d;
+    while (q < le && (d = (unsigned)(buf[q] - '0')) < 10) { w = w * 10 + d; q++; }
+    int nd = (int)(q - d0), frac = 0;
+    if (q < le && buf[q] == dsep) {
+        Py_ssize_t f0 = ++q;
+        while (q < le && (d = (unsigned)(buf[q] - '0')) < 10) { w = w * 10 + d; q++; }
+        frac = (int)(q - f0);
+        nd += frac;
+    }
+    if (nd == 0 || nd > 19) return 0;          /* no digit, or w may have overflowed */
+    if (q < le && buf[q] != stop1 && buf[q] != stop2) return 0;
+    if (finish_number(w, -frac, neg, out) != NUM_OK) return 0;
+    *endp = q;
+    return 1;
+}
+
+/* ------------------------------------------------------------------ formatting */
+
+static const char DIG2[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+
+/* decimal digits of x (0 for x == 0) */
+static inline int ndigits_u64(uint64_t x) {
+    int n = ((64 - __builtin_clzll(x | 1)) * 1233) >> 12;   /* floor or floor-1 of log10 */
+    return n + (x >= U10[n]);
+}
+
+/* exactly 8 digits of x < 10^8 just before end: two independent halves */
+static inline void put8(char *end, uint32_t x) {
+    uint32_t hi = x / 10000, lo = x - hi * 10000;
+    uint32_t a = hi / 100, b = hi - a * 100, c = lo / 100, d = lo - c * 100;
+    memcpy(end - 8, DIG2 + 2 * a, 2);
+    memcpy(end - 6, DIG2 + 2 * b, 2);
+    memcpy(end - 4, DIG2 + 2 * c, 2);
+    memcpy(end - 2, DIG2 + 2 * d, 2);
+}
+
+/* the low n digits of x (zero-padded) written just before end; returns x / 10^n */
+static inline uint64_t put_low(char *end, uint64_t x, int n) {
+    while (n >= 8) {
+        uint64_t q = x / 100000000;
+        put8(end, (uint32_t)(x - q * 100000000));
+        end -= 8;
+        x = q;
+        n -= 8;
+    }
+    while (n >= 2) {
+        uint64_t q = x / 100;
+        end -= 2;
+        memcpy(end, DIG2 + 2 * (x - q * 100), 2);
+        x = q;
+        n -= 2;
+    }
+    if (n) {
+        uint64_t q = x / 10;
+        *--end = (char)('0' + (x - q * 10));
+        x = q;
+    }
+    return x;
+}
+
+/* Q * 10^-p as "ip.fp" with p decimals (no point when p == 0), sign first; the length */
+static inline int write_scaled(char *buf, int neg, uint64_t Q, int p) {
+    int nq = ndigits_u64(Q);
+    int ni = nq > p ? nq - p : 1;
+    int len = neg + ni + (p ? p + 1 : 0);
+    char *end = buf + len;
+    uint64_t ip = put_low(end, Q, p);
+    if (p) {
+        end -= p;
+        *--end = '.';
+    }
+    put_low(end, ip, ni);
+    if (neg) buf[0] = '-';
+    return len;
+}
+
+/* repr(v) for 2^-13 <= |v| < 1e16 into buf; returns its length, or 0 when the
+ * value is outside that range (the caller uses PyOS_double_to_string). */
+static inline int repr_fixed_range(double v, char *buf) {
+    uint64_t bits;
+    memcpy(&bits, &v, 8);
+    int neg = (int)(bits >> 63);
+    int be = (int)((bits >> 52) & 0x7ff);
+    uint64_t frac = bits & ((1ULL << 52) - 1);
+    int e2 = be - 1023;                       /* |v| in [2^e2, 2^(e2+1)) */
+    if (be == 0 || e2 < -13 || e2 > 53) return 0;
+    uint64_t m = frac | (1ULL << 52);
+    int e = be - 1075;                        /* |v| = m * 2^e */
+    /* The values that read back as v: (L, U) / 2^S, with 4m = v * 2^S; the
+     * bounds belong to v when m is even (round half to even on reading). */
+    int S = 2 - e;                            /* 1 .. 67 */
+    int incl = (m & 1) == 0;
+    u128 V = (u128)(4 * m), U = V + 2, L = (frac == 0 && be > 1) ? V - 1 : V - 2;
+    /* j decimals: v * 10^j in [1e17, 2e18), so the interval holds many integers */
+    int fl = (e2 * 78913) >> 18;              /* floor(e2 * log10(2)) */
+    int j = 17 - fl;                          /* 2 .. 21 */
+    if (j > 21 || j < 0) return 0;
+    u128 Nv, Nu, Nl;                          /* < 2^125 */
+    if (j <= 19) {   /* 64 x 64 -> 128 bits: one multiply each */
+        uint64_t pj = U10[j];
+        Nv = (u128)(uint64_t)V * pj; Nu = (u128)(uint64_t)U * pj; Nl = (u128)(uint64_t)L * pj;
+    } else {
+        Nv = V * P10[j]; Nu = U * P10[j]; Nl = L * P10[j];
+    }
+    u128 mask = ((u128)1 << S) - 1;
+    uint64_t b = (uint64_t)(Nu >> S);
+    if (!incl && (Nu & mask) == 0) b--;
+    uint64_t a = (uint64_t)(Nl >> S);
+    if ((Nl & mask) != 0 || !incl) a++;
+    /* fewest digits: the largest 10^t with a multiple in [a, b]; then [A, B]
+     * are those multiples divided by 10^t (constant divisions only) */
+    int t = 0;
+    uint64_t A = a, B = b;
+    while (t < 19) {
+        uint64_t B2 = B / 10, A2 = (A + 9) / 10;
+        if (B2 < A2) break;
+        A = A2;
+        B = B2;
+        t++;
+    }
+    uint64_t c = A;
+    if (B > A) {   /* several: the one nearest to x = Nv / 2^S (ties to even) */
+        uint64_t xi = (uint64_t)(Nv >> S);
+        u128 fr = Nv & mask, half = (u128)1 << (S - 1);
+        uint64_t P = U10[t];
+        uint64_t q = xi / P, R = xi - q * P;
+        int up;
+        if (2 * R + 2 <= P) up = 0;
+        else if (2 * R > P) up = 1;
+        else if (2 * R == P) up = fr != 0 ? 1 : (int)(q & 1);
+        else up = fr > half ? 1 : fr < half ? 0 : (int)(q & 1);    /* 2R + 1 == P */
+        c = q + (uint64_t)up;
+        if (c > B) c--;
+        if (c < A) c++;
+    }
+    /* c * 10^-(j - t): no trailing zero in c (else a multiple of 10^(t+1) was in [a, b]) */
+    int nd = j - t;
+    if (nd <= 0) {   /* an integer: its digits, then ".0" (repr writes "12.0") */
+        int nq = ndigits_u64(c) - nd;
+        if (nq > 16) return 0;                       /* 1e16 and up: exponent notation */
+        int len = neg + nq;
+        char *end = buf + len;
+        for (int z = 0; z < -nd; z++) *--end = '0';
+        put_low(end, c, nq + nd);
+        if (neg) buf[0] = '-';
+        buf[len] = '.';
+        buf[len + 1] = '0';
+        return len + 2;
+    }
+    if (ndigits_u64(c) - nd > 16) return 0;
+    return write_scaled(buf, neg, c, nd);
+}
+
+/* '%.Nf' % v (0 <= p <= 22, finite v) into buf; returns the length, or 0 when
+ * the rounded value does not fit in 64 bits (the caller falls back). */
+static inline int fixed(double v, int p, char *buf) {
+    uint64_t bits;
+    memcpy(&bits, &v, 8);
+    int neg = (int)(bits >> 63);
+    int be = (int)((bits >> 52) & 0x7ff);
+    uint64_t m = bits & ((1ULL << 52) - 1);
+    int e;
+    if (be == 0) e = -1074; else { m |= 1ULL << 52; e = be - 1075; }
+    u128 num = (u128)m * P10[p];             /* < 2^128 for p <= 22 */
+    u128 q;
+    if (e >= 0) {
+        if (num != 0 && bitlen128(num) + e > 64) return 0;
+        q = num << e;
+    } else if (-e >= 128) {
+        q = 0;                                  /* num < 2^127 <= half: rounds to 0 */
+    } else {
+        int sh = -e;
+        q = num >> sh;
+        u128 rem = num & (((u128)1 << sh) - 1), half = (u128)1 << (sh - 1);
+        if (rem > half || (rem == half && (q & 1))) q++;
+    }
+    if (q >> 64) return 0;
+    uint64_t Q = (uint64_t)q;
+    if (Q == 0) neg = 0;                        /* no negative zero */
+    return write_scaled(buf, neg, Q, p);
+}
+
+#define SLOT 48   /* bytes per formatted value: '%.22f' of a 64-bit integer part fits */
+
+/* One value's text into slot; returns its length, 0 = needs Python. */
+static inline int format_value(double v, int precision, char *slot) {
+    if (v != v) { memcpy(slot, "nan", 3); return 3; }
+    if (isinf(v)) {
+        if (v > 0) { memcpy(slot, "inf", 3); return 3; }
+        memcpy(slot, "-inf", 4);
+        return 4;
+    }
+    if (precision < 0) {
+        if (v == 0) { memcpy(slot, "0.0", 3); return 3; }   /* -0.0 too */
+        return repr_fixed_range(v, slot);
+    }
+    if (precision > 22) return 0;
+    return fixed(v, precision, slot);
+}
+
+#endif
