@@ -125,7 +125,7 @@ def cct_child(src_ws: str, dst: str) -> tuple[float, float]:
     args = ["cct", "-d", "3", "+proj=affine"]
     args += [f"+{k}off={float(t)!r}" for k, t in zip("xyz", T)]
     args += [f"+s{i + 1}{j + 1}={float(r[i, j])!r}" for i in range(3) for j in range(3)]
-    shell = " ".join(args) + f" < {src_ws} > {dst}"
+    shell = " ".join(args) + f" < {src_ws} > {fresh(dst)}"
     secs, rss, _ = run_child(["/bin/sh", "-c", "exec " + shell])
     return secs, rss
 
@@ -236,10 +236,25 @@ else:
 """
 
 
+def rotcli_exe() -> str:
+    """The ``rotcli`` script installed beside this Python (what a venv user runs), else
+    the one on PATH (which may be a wrapper, such as pyenv's shims, with its own cost)."""
+    here = os.path.join(os.path.dirname(sys.executable), "rotcli")
+    return here if os.path.exists(here) else (shutil.which("rotcli") or "rotcli")
+
+
+def fresh(path: str) -> str:
+    """Remove an earlier run's output: replacing a big file costs the writer ~0.1 s on
+    ext4 (freeing the old file), which would hit whichever tool ran second."""
+    if os.path.exists(path):
+        os.remove(path)
+    return path
+
+
 def cli_argv(src: str, dst: str, precision: int | None) -> list[str]:
-    rotcli = shutil.which("rotcli") or "rotcli"
+    rotcli = rotcli_exe()
     argv = [rotcli, "transform", src, "--opk", "1.2", "-0.7", "35.5", "--translation",
-            "-500000", "-4250000", "0", "-o", dst]
+            "-500000", "-4250000", "0", "-o", fresh(dst)]
     return argv + (["--precision", str(precision)] if precision is not None else [])
 
 
@@ -263,7 +278,7 @@ def timed_child(argv, env=None) -> tuple[float, float]:
 def polars_child(src: str, dst: str, precision: int | None) -> tuple[float, float]:
     script = CHILD_PRELUDE.replace("t0 = time.perf_counter()\n", "") + \
         f"PRECISION = {precision!r}\n" + POLARS_LAZY
-    return timed_child([sys.executable, "-c", script, src, dst])
+    return timed_child([sys.executable, "-c", script, src, fresh(dst)])
 
 
 def compare_columns(a_path: str, b_path: str) -> tuple[int, int, float]:
@@ -319,7 +334,7 @@ def main() -> None:
     except ImportError:
         have_polars = False
     numpy_env = dict(os.environ, ROTCLI_ENGINE="numpy")
-    engine = subprocess.run([shutil.which("rotcli") or "rotcli", "--version"], capture_output=True,
+    engine = subprocess.run([rotcli_exe(), "--version"], capture_output=True,
                             text=True).stdout.splitlines()[1]
     print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat}")
     try:
