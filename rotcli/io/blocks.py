@@ -33,7 +33,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from rotcli.errors import DataError
-from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths
+from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths, run_chunk
 from rotcli.io.layout import Layout, Reader, read_prologue
 from rotcli.io.records import (DEFAULT_COLUMNS, WARN_LIMIT, ColumnEdit, PointFileOptions,
                                open_source)
@@ -147,19 +147,17 @@ def run_block(path: str, start: int, end: int, first_line: int, layout: Layout,
     data = _read(path, start, end)
     sink = TransformSink(transform)
     sink.start(layout)
-    paths = engine_paths(layout)
+    paths = engine_paths(layout, steps=sink.affine_steps())
     out = BlockOut(b"", 0)
     pieces = []
-    line = first_line
-    for chunk in chunks(Reader(io.BytesIO(data)), b"", CHUNK_SIZE):
-        rows = next(r for r in (p.parse(chunk, line) for p in paths) if r is not None)
-        res = sink.chunk(rows)
+    for chunk, line in chunks(Reader(io.BytesIO(data)), b"", CHUNK_SIZE, first_line=first_line,
+                              numbered=True):
+        res = run_chunk(paths, sink, chunk, line)
         pieces.append(bytes(res.data))
         out.rows += res.rows
         out.events.extend(res.events)
         out.warn_lines.extend(res.warn_lines)
         out.notices.extend(res.notices)
-        line += chunk.count(b"\n")
     out.data = b"".join(pieces)
     return out
 

@@ -16,10 +16,11 @@ from __future__ import annotations
 from rotcli.io.compiled import AffinePath, CompiledPath, engine_name, kernel_module
 from rotcli.io.layout import MAX_LINE, Layout, Reader, line_too_long
 from rotcli.io.reference import ReferencePath
+from rotcli.io.sink import ChunkOut, PointSink
 from rotcli.io.vectorized import NumpyPath
 from rotcli.math.steps import AffineSteps
 
-__all__ = ["CHUNK_SIZE", "chunks", "count_lines", "engine_paths"]
+__all__ = ["CHUNK_SIZE", "chunks", "count_lines", "engine_paths", "run_chunk"]
 
 _kernel = kernel_module()
 CHUNK_SIZE = 1 << 20  # 1 MiB: measured fastest with two workers (bench_engine.py)
@@ -117,3 +118,15 @@ def engine_paths(layout: Layout, path: str = "auto", steps: AffineSteps | None =
     if path != "slow":
         paths.append(NumpyPath(layout))
     return paths + [ReferencePath(layout)]
+
+
+def run_chunk(paths, sink: PointSink, data, first_line: int) -> ChunkOut:
+    """One chunk through the first of ``paths`` that takes it, then ``sink``
+    (unless that path did the sink's work itself and gave a ``ChunkOut``)."""
+    for path in paths:
+        rows = path.parse(data, first_line)
+        if isinstance(rows, ChunkOut):   # AffinePath: already the sink's output
+            return rows
+        if rows is not None:
+            return sink.chunk(rows)
+    raise AssertionError("the reference path takes every chunk")

@@ -57,7 +57,7 @@ from typing import Literal
 import numpy as np
 
 from rotcli.errors import DataError
-from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths
+from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths, run_chunk
 from rotcli.io.compiled import AffinePath, CompiledPath
 from rotcli.io.atomic import check_not_input, open_output
 from rotcli.io.layout import Reader, read_prologue
@@ -91,13 +91,7 @@ class _Run:
         self.processes = processes
 
     def chunk(self, data: bytes, first_line: int) -> ChunkOut:
-        for path in self.paths:
-            rows = path.parse(data, first_line)
-            if isinstance(rows, ChunkOut):   # a path that did the sink's work (AffinePath)
-                return rows
-            if rows is not None:
-                return self.sink.chunk(rows)
-        raise AssertionError("the reference path takes every chunk")
+        return run_chunk(self.paths, self.sink, data, first_line)
 
     def stream(self, reader, rest, lineno, out, head: bytes, consumed: int) -> tuple[int, int, int]:
         """Write every chunk; returns (rows, skipped, warned)."""

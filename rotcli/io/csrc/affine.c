@@ -4,6 +4,7 @@
  * bytes object it returns; count_lines() counts a buffer's newlines.
  */
 
+#include "fields.h"
 #include "kernel.h"
 
 /* ------------------------------------------------------------------ affine() */
@@ -13,84 +14,24 @@
 /* What affine() was asked to do, and how far it got (so that it can stop when
  * the output is full, grow it with the GIL, and go on). */
 typedef struct {
+    Fields fl;           /* the split; its isc marks the coordinate fields */
     const char *buf;
     Py_ssize_t L;
-    int delim, need, max_fields, k, m, npc, divide, precision, dc;
-    char dsep, sep;
+    int k, m, npc, divide, precision, dc;
+    char sep;
     const int32_t *cols, *pc;
     const double *M, *pre, *post;
     double scale;
-    int64_t *f;          /* 4 cuts per field 0..need */
-    double *fv;          /* per field: its value, when got[j] */
-    uint8_t *isc, *got;  /* per field: a coordinate field; parsed while splitting */
     Py_ssize_t ls, pv, olen, n;   /* next line, first byte not yet copied, output length, rows */
 } AffineJob;
 
 enum { AFF_DONE = 0, AFF_DECLINED = 1, AFF_FULL = 2 };
 
-/* Field spans of the line [ls, le) into job->f (raw start, raw end, value
- * start, value end per field, as parse() does); the coordinate fields that
- * are plain numbers are parsed on the way (job->fv, job->got), the others
- * later by parse_number.  0 when a field is missing or the line has more
- * fields than max_fields. */
-static int split_fields(AffineJob *job, Py_ssize_t ls, Py_ssize_t le) {
-    const char *buf = job->buf;
-    int64_t *f = job->f;
-    const uint8_t *isc = job->isc;
-    int j = 0, need = job->need;
-    const char dsep = job->dsep;
-    Py_ssize_t rest = -1;   /* where the fields after `need` begin; -1: there are none */
-    if (job->delim < 0) {
-        Py_ssize_t p = ls;
-        while (j <= need) {
-            while (p < le && (buf[p] == ' ' || buf[p] == '\t')) p++;
-            if (p >= le) break;
-            Py_ssize_t s = p;
-            job->got[j] = isc[j] && plain_number(buf, s, le, ' ', '\t', dsep, &p, &job->fv[j]);
-            if (!job->got[j])
-                while (p < le && buf[p] != ' ' && buf[p] != '\t') p++;
-            f[4 * j] = f[4 * j + 2] = s;
-            f[4 * j + 1] = f[4 * j + 3] = p;
-            j++;
-        }
-        rest = p;
-    } else {
-        const char dl = (char)job->delim;
-        Py_ssize_t p = ls;
-        while (j <= need) {
-            Py_ssize_t s = p, e = p;
-            if (isc[j] && plain_number(buf, s, le, dl, dl, dsep, &e, &job->fv[j])) {
-                job->got[j] = 1;
-                f[4 * j] = f[4 * j + 2] = s;
-                f[4 * j + 1] = f[4 * j + 3] = e;
-            } else {
-                job->got[j] = 0;
-                while (e < le && buf[e] != dl) e++;
-                Py_ssize_t vs = s, ve = e;
-                while (vs < ve && (buf[vs] == ' ' || buf[vs] == '\t')) vs++;
-                while (ve > vs && (buf[ve - 1] == ' ' || buf[ve - 1] == '\t')) ve--;
-                f[4 * j] = s; f[4 * j + 1] = e; f[4 * j + 2] = vs; f[4 * j + 3] = ve;
-            }
-            j++;
-            if (e >= le) { p = -1; break; }
-            p = e + 1;
-        }
-        rest = p;
-    }
-    if (j <= need) return 0;
-    if (job->max_fields >= 0 && rest >= 0) {   /* count the fields after `need` */
-        int nf = j;
-        if (job->delim < 0) {
-            for (Py_ssize_t p = rest; p < le; p++)
-                if (buf[p] != ' ' && buf[p] != '\t' && (buf[p - 1] == ' ' || buf[p - 1] == '\t'))
-                    nf++;
-        } else {
-            nf++;
-            for (Py_ssize_t p = rest; p < le; p++) nf += buf[p] == (char)job->delim;
-        }
-        if (nf > job->max_fields) return 0;
-    }
-    return j <= job->max_fields || job->max_fields < 0;
+/* n bytes from src to dst; up to 16 by one fixed-size copy (no call), which may
+ * write up to 16 bytes past dst + n: the caller's reserve has room for it. */
+static inline void copy_short(char *dst, const char *src, Py_ssize_t n, const char *src_end) {
+    if (n <= 16 && src + 16 <= src_end) memcpy(dst, src, 16);
+    else memcpy(dst, src, (size_t)n);
 }
 
 /* Lines from job->ls on into out[0, cap), without the GIL. */
@@ -98,7 +39,12 @@ static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
     const char *buf = job->buf;
     const Py_ssize_t L = job->L;
     const int k = job->k, m = job->m;
-    const int64_t *f = job->f;
+    const int64_t *f = job->fl.f;
+    const uint8_t *got = job->fl.got;
+    const double *fv = job->fl.fv, *pre = job->pre, *post = job->post, *M = job->M;
+    const double scale = job->scale;
+    const int divide = job->divide, precision = job->precision, npc = job->npc;
+    const int32_t *cols = job->cols, *pc = job->pc;
     double x[MAXK], y[MAXK];
     while (job->ls < L) {
         Py_ssize_t ls = job->ls;
@@ -111,37 +57,39 @@ static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
             job->ls = nl + 1;
             continue;
         }
-        if (!split_fields(job, ls, le)) return AFF_DECLINED;
+        if (!split_fields(&job->fl, ls, le)) return AFF_DECLINED;
         for (int c = 0; c < k; c++) {
-            const int32_t col = job->cols[c];
-            if (job->got[col]) x[c] = job->fv[col];
-            else if (parse_number(buf + f[4 * col + 2], buf + f[4 * col + 3], job->dsep, &x[c])
+            const int32_t col = cols[c];
+            if (got[col]) x[c] = fv[col];
+            else if (parse_number(buf + f[4 * col + 2], buf + f[4 * col + 3], job->fl.dsep, &x[c])
                      != NUM_OK)
                 return AFF_DECLINED;
-            if (job->pre) x[c] = x[c] - job->pre[c];
+            if (pre) x[c] = x[c] - pre[c];
         }
         for (int r = 0; r < m; r++) {   /* the order of rotcli.math.steps */
-            const double *row = job->M + r * k;
+            const double *row = M + r * k;
             double acc = x[0] * row[0];
             for (int c = 1; c < k; c++) acc = acc + x[c] * row[c];
-            if (job->scale != 1.0) acc = job->divide ? acc / job->scale : acc * job->scale;
-            if (job->post) acc = acc + job->post[r];
+            if (scale != 1.0) acc = divide ? acc / scale : acc * scale;
+            if (post) acc = acc + post[r];
             y[r] = acc;
         }
         /* the lines since the last row, then this row by the pieces */
-        if (job->olen + (nl + 1 - job->pv) + (Py_ssize_t)m * SLOT + job->npc > cap) return AFF_FULL;
+        /* + 16: copy_short may write that far past the text */
+        if (job->olen + (nl + 1 - job->pv) + (Py_ssize_t)m * SLOT + npc + 16 > cap)
+            return AFF_FULL;
         char *w = out + job->olen;
-        memcpy(w, buf + job->pv, (size_t)(ls - job->pv));
+        if (ls > job->pv) memcpy(w, buf + job->pv, (size_t)(ls - job->pv));
         w += ls - job->pv;
-        for (int q = 0; q < job->npc; q++) {
-            int kind = job->pc[3 * q], a = job->pc[3 * q + 1], b = job->pc[3 * q + 2];
+        for (int q = 0; q < npc; q++) {
+            int kind = pc[3 * q], a = pc[3 * q + 1], b = pc[3 * q + 2];
             if (kind == 0) {
                 Py_ssize_t sa = a == -1 ? ls : a == -2 ? nl + 1 : f[a];
                 Py_ssize_t sb = b == -1 ? ls : b == -2 ? nl + 1 : f[b];
-                memcpy(w, buf + sa, (size_t)(sb - sa));
+                copy_short(w, buf + sa, sb - sa, buf + L);
                 w += sb - sa;
             } else if (kind == 1) {
-                int len = format_value(y[a], job->precision, w);
+                int len = format_value(y[a], precision, w);
                 if (len == 0) return AFF_DECLINED;
                 if (job->dc) for (int t = 0; t < len; t++) if (w[t] == '.') w[t] = ',';
                 w += len;
@@ -178,8 +126,8 @@ PyObject *k_affine(PyObject *self, PyObject *args) {
     AffineJob job;
     memset(&job, 0, sizeof job);
     int dc, sep;
-    if (!PyArg_ParseTuple(args, "y*iiy*iiy*y*iy*diy*ii", &data, &job.delim, &dc, &colb, &job.need,
-                          &job.max_fields, &pieceb, &matb, &job.m, &preb, &job.scale, &job.divide,
+    if (!PyArg_ParseTuple(args, "y*iiy*iiy*y*iy*diy*ii", &data, &job.fl.delim, &dc, &colb, &job.fl.need,
+                          &job.fl.max_fields, &pieceb, &matb, &job.m, &preb, &job.scale, &job.divide,
                           &postb, &job.precision, &sep))
         return NULL;
     job.buf = data.buf;
@@ -192,29 +140,31 @@ PyObject *k_affine(PyObject *self, PyObject *args) {
     job.pre = preb.len ? preb.buf : NULL;
     job.post = postb.len ? postb.buf : NULL;
     job.dc = dc;
-    job.dsep = dc ? ',' : '.';
+    job.fl.dsep = dc ? ',' : '.';
+    job.fl.buf = job.buf;
     job.sep = (char)sep;
     PyObject *out = NULL, *result = NULL;
     int status = AFF_DECLINED;
     if (job.k < 1 || job.k > MAXK || job.m < 1 || job.m > MAXK ||
-            matb.len != (Py_ssize_t)(8 * job.m * job.k) || job.need < 0 ||
+            matb.len != (Py_ssize_t)(8 * job.m * job.k) || job.fl.need < 0 ||
             (job.pre && preb.len != 8 * job.k) || (job.post && postb.len != 8 * job.m)) {
         PyErr_SetString(PyExc_ValueError, "affine: bad matrix, offsets or column count");
         goto done;
     }
-    size_t nfield = (size_t)job.need + 1;
-    job.f = malloc((sizeof(int64_t) * 4 + sizeof(double) + 2) * nfield);
-    if (!job.f) { PyErr_NoMemory(); goto done; }
-    job.fv = (double *)(job.f + 4 * nfield);
-    job.isc = (uint8_t *)(job.fv + nfield);
-    job.got = job.isc + nfield;
-    memset(job.isc, 0, 2 * nfield);
+    size_t nfield = (size_t)job.fl.need + 1;
+    job.fl.f = malloc((sizeof(int64_t) * 4 + sizeof(double) + 2) * nfield);
+    if (!job.fl.f) { PyErr_NoMemory(); goto done; }
+    job.fl.fv = (double *)(job.fl.f + 4 * nfield);
+    uint8_t *isc = (uint8_t *)(job.fl.fv + nfield);
+    job.fl.isc = isc;
+    job.fl.got = isc + nfield;
+    memset(isc, 0, 2 * nfield);
     for (int c = 0; c < job.k; c++) {
-        if (job.cols[c] < 0 || job.cols[c] > job.need) {
+        if (job.cols[c] < 0 || job.cols[c] > job.fl.need) {
             PyErr_SetString(PyExc_ValueError, "affine: a column past `need`");
             goto done;
         }
-        job.isc[job.cols[c]] = 1;
+        isc[job.cols[c]] = 1;
     }
     const char *buf = job.buf;
     Py_ssize_t L = job.L;
@@ -243,7 +193,7 @@ PyObject *k_affine(PyObject *self, PyObject *args) {
     }
 done:
     Py_XDECREF(out);
-    free(job.f);
+    free(job.fl.f);
     PyBuffer_Release(&data); PyBuffer_Release(&colb); PyBuffer_Release(&pieceb);
     PyBuffer_Release(&matb); PyBuffer_Release(&preb); PyBuffer_Release(&postb);
     return result;

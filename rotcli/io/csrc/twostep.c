@@ -10,6 +10,7 @@
  * reference path, which produce the same bytes and the error messages.
  */
 
+#include "fields.h"
 #include "kernel.h"
 
 /* ------------------------------------------------------------------ parse() */
@@ -47,6 +48,7 @@ PyObject *k_parse(PyObject *self, PyObject *args) {
     Later *later = NULL;
     int declined = 0;
     int64_t *f = malloc(sizeof(int64_t) * 4 * (size_t)(need + 1));
+    Fields fl = {buf, delim, need, max_fields, dsep, f, NULL, NULL, NULL};
     if (!f) { declined = 2; goto done; }
 
     Py_BEGIN_ALLOW_THREADS
@@ -63,47 +65,9 @@ PyObject *k_parse(PyObject *self, PyObject *args) {
             lineno++;
             continue;
         }
-        /* fields 0..need: raw and value spans */
-        int j = 0;
-        if (delim < 0) {
-            Py_ssize_t p = ls;
-            while (j <= need) {
-                while (p < le && (buf[p] == ' ' || buf[p] == '\t')) p++;
-                if (p >= le) break;
-                Py_ssize_t s = p;
-                while (p < le && buf[p] != ' ' && buf[p] != '\t') p++;
-                f[4 * j] = f[4 * j + 2] = s;
-                f[4 * j + 1] = f[4 * j + 3] = p;
-                j++;
-            }
-        } else {
-            Py_ssize_t p = ls;
-            while (j <= need) {
-                Py_ssize_t s = p;
-                const char *dp = memchr(buf + p, delim, (size_t)(le - p));
-                Py_ssize_t e = dp ? dp - buf : le;
-                Py_ssize_t vs = s, ve = e;
-                while (vs < ve && (buf[vs] == ' ' || buf[vs] == '\t')) vs++;
-                while (ve > vs && (buf[ve - 1] == ' ' || buf[ve - 1] == '\t')) ve--;
-                f[4 * j] = s; f[4 * j + 1] = e; f[4 * j + 2] = vs; f[4 * j + 3] = ve;
-                j++;
-                if (!dp) break;
-                p = e + 1;
-            }
-        }
-        if (j <= need || n >= nmax) { declined = 1; break; }   /* a missing field */
-        if (max_fields >= 0) {   /* more fields than the header: the reference path says so */
-            int nf = 0;
-            if (delim < 0) {
-                for (Py_ssize_t p = ls; p < le; p++)
-                    if (buf[p] != ' ' && buf[p] != '\t' && (p == ls || buf[p - 1] == ' ' || buf[p - 1] == '\t'))
-                        nf++;
-            } else {
-                nf = 1;
-                for (Py_ssize_t p = ls; p < le; p++) nf += buf[p] == (char)delim;
-            }
-            if (nf > max_fields) { declined = 1; break; }
-        }
+        /* fields 0..need: raw and value spans (a field missing, or more fields
+         * than the header: declined, the reference path says so) */
+        if (!split_fields(&fl, ls, le) || n >= nmax) { declined = 1; break; }
         for (int c = 0; c < k; c++) {
             int64_t a = f[4 * cols[c] + 2], b = f[4 * cols[c] + 3];
             int r = parse_number(buf + a, buf + b, dsep, &values[n * k + c]);
