@@ -7,7 +7,9 @@ z ~ U(0, 500), 3 decimals) with 1 M rows (and 10 M with ``--big``) and applies
 the forward affine ``X = T + R·x`` with ``R = R_x(1.2°)·R_y(-0.7°)·R_z(35.5°)``
 and ``T = (-500000, -4250000, 0)``.  Every measured run is a child process,
 wall clock including its start-up, best of R (default 1) runs; peak RSS from
-``os.wait4``.  Jobs, each side by side with its baseline in the same run:
+``os.wait4``; each run writes a file that does not exist yet; with
+``PYTHONDONTWRITEBYTECODE`` set, children get a bytecode cache (as an installed
+rotcli has its .pyc files).  Jobs, each side by side with its baseline in the same run:
 
 - ``--precision 6``: ``rotcli transform pts.csv --opk 1.2 -0.7 35.5 --translation
   -500000 -4250000 0 --precision 6 -o out.csv`` (compiled engine, then
@@ -263,10 +265,14 @@ def best(fn, repeat: int):
     return min(runs, key=lambda r: r[0])
 
 
+CHILD_ENV = dict(os.environ)   # main() gives the children a bytecode cache if need be
+
+
 def timed_child(argv, env=None) -> tuple[float, float]:
     """(wall seconds incl. start-up, peak RSS MB) of one child."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env=CHILD_ENV if env is None else env)
     err = proc.stderr.read()
     _, status, usage = os.wait4(proc.pid, 0)
     secs = time.perf_counter() - t0
@@ -333,8 +339,13 @@ def main() -> None:
         have_polars = True
     except ImportError:
         have_polars = False
-    numpy_env = dict(os.environ, ROTCLI_ENGINE="numpy")
-    engine = subprocess.run([rotcli_exe(), "--version"], capture_output=True,
+    if CHILD_ENV.pop("PYTHONDONTWRITEBYTECODE", None):
+        # as an installed rotcli runs: pip writes its .pyc (numpy's and polars' are there)
+        CHILD_ENV["PYTHONPYCACHEPREFIX"] = os.path.join(tmp, "pycache")
+        print("PYTHONDONTWRITEBYTECODE is set here: the children run with a bytecode cache "
+              "(PYTHONPYCACHEPREFIX), as an installed rotcli does")
+    numpy_env = dict(CHILD_ENV, ROTCLI_ENGINE="numpy")
+    engine = subprocess.run([rotcli_exe(), "--version"], capture_output=True, env=CHILD_ENV,
                             text=True).stdout.splitlines()[1]
     print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat}")
     try:
@@ -346,6 +357,12 @@ def main() -> None:
                 # in a child, so that this process stays small: a child's peak RSS
                 # can include the parent's pages it was forked from
                 subprocess.run([sys.executable, __file__, "--generate", src, ws, str(n)], check=True)
+            warm = os.path.join(tmp, "warm.csv")
+            with open(warm, "w") as f:
+                f.write("id,x,y,z\nP,1,2,3\n")
+            for prec in (None, 6):   # the bytecode cache filled before anything is timed
+                for env in (CHILD_ENV, numpy_env):
+                    timed_child(cli_argv(warm, warm + ".out", prec), env)
             mb = os.path.getsize(src) / 1e6
             print(f"\n== {n:,} points ({mb:.0f} MB) ==")
             print(f"{'job':44s} {'M pts/s':>8s} {'seconds':>8s} {'peak MB':>8s} {'ratio':>7s}")
