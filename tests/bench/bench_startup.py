@@ -19,6 +19,12 @@ The table is then printed twice: as the environment runs it, and with a
 bytecode cache (``PYTHONPYCACHEPREFIX`` in a temporary directory, filled by the
 warm-up run; the numpy baseline runs under the same condition), which is what
 an installed rotcli costs.
+
+BLAS threads: the CLI sets ``OPENBLAS_NUM_THREADS=1`` (unless set) before numpy
+loads (:mod:`rotcli.cli`), while a plain ``import numpy`` starts OpenBLAS's
+threads, which busy-wait and, on a 2-core machine, slow the very start-up they
+belong to.  So numpy is also timed with one BLAS thread, the like-for-like
+base of the last column; the issue's ratio is the one against the plain line.
 """
 
 from __future__ import annotations
@@ -32,7 +38,12 @@ import tempfile
 import time
 
 
-def timed(cmd: list[str], env: dict | None = None) -> float:
+def timed(cmd: list[str], env: dict | None = None, extra: dict | None = None) -> float:
+    """Wall time of ``cmd`` under ``env`` (None: this one), ``extra`` added unless set."""
+    if extra:
+        env = dict(os.environ if env is None else env)
+        for key, value in extra.items():
+            env.setdefault(key, value)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
     return time.perf_counter() - start
@@ -71,6 +82,10 @@ def run_all(runs: int, rotcli: str, tmp: str) -> None:
             rotcli, "transform", points, "--opk", "1.2", "-0.7", "35.5", "--translation",
             "-500000", "-4250000", "0", "--precision", "6", "-o", os.path.join(tmp, "out.csv")],
     }
+    plain, one_blas = 'python -c "import numpy"', 'python -c "import numpy", 1 BLAS thread'
+    commands = {plain: commands[plain], one_blas: commands[plain],
+                **{k: v for k, v in commands.items() if k != plain}}
+    extras = {one_blas: {"OPENBLAS_NUM_THREADS": "1"}}
     print(f"rotcli script: {rotcli}")
     conditions = {"as this environment runs them": None}
     if os.environ.get("PYTHONDONTWRITEBYTECODE"):
@@ -82,22 +97,23 @@ def run_all(runs: int, rotcli: str, tmp: str) -> None:
                       cached}
     times = {(cond, name): [] for cond in conditions for name in commands}
     for env in conditions.values():
-        for cmd in commands.values():
-            timed(cmd, env)  # warm the file cache (and fill the bytecode cache)
+        for name, cmd in commands.items():
+            timed(cmd, env, extras.get(name))  # warm the file cache (and the bytecode cache)
     for _ in range(runs):
         for cond, env in conditions.items():
             for name, cmd in commands.items():
-                times[cond, name].append(timed(cmd, env))
+                times[cond, name].append(timed(cmd, env, extras.get(name)))
     for cond in conditions:
-        base = statistics.median(times[cond, 'python -c "import numpy"'])
+        base = statistics.median(times[cond, plain])
+        base1 = statistics.median(times[cond, one_blas])
         print(f"\n{runs} runs each, {cond}:")
         print(f"{'command':50s} {'median ms':>10s} {'min ms':>8s} {'max ms':>8s} "
-              f"{'vs numpy':>9s}")
+              f"{'vs numpy':>9s} {'vs 1-thread':>12s}")
         for name in commands:
             values = times[cond, name]
             med = statistics.median(values)
             print(f"{name:50s} {med * 1e3:10.1f} {min(values) * 1e3:8.1f} "
-                  f"{max(values) * 1e3:8.1f} {med / base:8.2f}x")
+                  f"{max(values) * 1e3:8.1f} {med / base:8.2f}x {med / base1:11.2f}x")
     print()
     probe = subprocess.run(
         [sys.executable, "-c",
