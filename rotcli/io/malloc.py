@@ -39,7 +39,7 @@ def tune_malloc() -> bool:
 
         libc = ctypes.CDLL(None)
         mallopt = libc.mallopt
-    except (OSError, AttributeError):   # not glibc
+    except (OSError, AttributeError, TypeError):   # not glibc (Windows: no CDLL(None))
         return False
     mallopt(M_MMAP_THRESHOLD, 64 << 20)
     mallopt(M_TRIM_THRESHOLD, 128 << 20)
