@@ -340,7 +340,8 @@ static inline int fixed(double v, int p, char *buf) {
     uint64_t m = bits & ((1ULL << 52) - 1);
     int e;
     if (be == 0) e = -1074; else { m |= 1ULL << 52; e = be - 1075; }
-    u128 num = (u128)m * P10[p];             /* < 2^128 for p <= 22 */
+    /* < 2^128 for p <= 22; one 64 x 64 multiply up to 10^19 */
+    u128 num = p <= 19 ? (u128)m * U10[p] : (u128)m * P10[p];
     u128 q;
     if (e >= 0) {
         if (num != 0 && bitlen128(num) + e > 64) return 0;
