@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from benchutil import measure
+from benchutil import measure, rotcli_script
 
 PANDAS_SCRIPT = textwrap.dedent("""\
     import sys
@@ -85,8 +85,7 @@ def main() -> None:
     ap.add_argument("--keep-data", default=None, help="directory to keep the files in")
     args = ap.parse_args()
 
-    rotcli_exe = shutil.which("rotcli")
-    rotcli_cmd = [rotcli_exe] if rotcli_exe else [sys.executable, "-m", "rotcli"]
+    rotcli_cmd = [rotcli_script()]
     work = args.keep_data or tempfile.mkdtemp(prefix="bench_convert_")
     os.makedirs(work, exist_ok=True)
     src = os.path.join(work, "poses.csv")

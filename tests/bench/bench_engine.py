@@ -36,6 +36,8 @@ import time
 
 import numpy as np
 
+from benchutil import rotcli_script
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -238,13 +240,6 @@ else:
 """
 
 
-def rotcli_exe() -> str:
-    """The ``rotcli`` script installed beside this Python (what a venv user runs), else
-    the one on PATH (which may be a wrapper, such as pyenv's shims, with its own cost)."""
-    here = os.path.join(os.path.dirname(sys.executable), "rotcli")
-    return here if os.path.exists(here) else (shutil.which("rotcli") or "rotcli")
-
-
 def fresh(path: str) -> str:
     """Remove an earlier run's output: replacing a big file costs the writer ~0.1 s on
     ext4 (freeing the old file), which would hit whichever tool ran second."""
@@ -254,7 +249,7 @@ def fresh(path: str) -> str:
 
 
 def cli_argv(src: str, dst: str, precision: int | None) -> list[str]:
-    rotcli = rotcli_exe()
+    rotcli = rotcli_script()
     argv = [rotcli, "transform", src, "--opk", "1.2", "-0.7", "35.5", "--translation",
             "-500000", "-4250000", "0", "-o", fresh(dst)]
     return argv + (["--precision", str(precision)] if precision is not None else [])
@@ -345,7 +340,7 @@ def main() -> None:
         print("PYTHONDONTWRITEBYTECODE is set here: the children run with a bytecode cache "
               "(PYTHONPYCACHEPREFIX), as an installed rotcli does")
     numpy_env = dict(CHILD_ENV, ROTCLI_ENGINE="numpy")
-    engine = subprocess.run([rotcli_exe(), "--version"], capture_output=True, env=CHILD_ENV,
+    engine = subprocess.run([rotcli_script(), "--version"], capture_output=True, env=CHILD_ENV,
                             text=True).stdout.splitlines()[1]
     print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat}")
     try:

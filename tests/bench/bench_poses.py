@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from benchutil import measure
+from benchutil import measure, rotcli_script
 
 BASELINE = textwrap.dedent("""\
     import sys
@@ -120,8 +120,7 @@ def main() -> None:
     ap.add_argument("--keep-data", default=None, help="directory to keep the files in")
     args = ap.parse_args()
 
-    exe = shutil.which("rotcli")
-    rotcli = [exe] if exe else [sys.executable, "-m", "rotcli"]
+    rotcli = [rotcli_script()]
     work = args.keep_data or tempfile.mkdtemp(prefix="bench_poses_")
     os.makedirs(work, exist_ok=True)
     src = os.path.join(work, "poses.csv")

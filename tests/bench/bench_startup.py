@@ -30,12 +30,13 @@ base of the last column; the issue's ratio is the one against the plain line.
 from __future__ import annotations
 
 import os
-import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+
+from benchutil import rotcli_script
 
 
 def timed(cmd: list[str], env: dict | None = None, extra: dict | None = None) -> float:
@@ -47,17 +48,6 @@ def timed(cmd: list[str], env: dict | None = None, extra: dict | None = None) ->
     start = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
     return time.perf_counter() - start
-
-
-def rotcli_script() -> str:
-    """The console script of this interpreter's environment, else the one on PATH."""
-    beside = os.path.join(os.path.dirname(sys.executable), "rotcli")
-    if os.path.exists(beside):
-        return beside
-    found = shutil.which("rotcli")
-    if found is None:
-        raise SystemExit("no rotcli script beside sys.executable or on PATH (pip install -e .)")
-    return found
 
 
 def main() -> None:

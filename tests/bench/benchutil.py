@@ -1,14 +1,28 @@
-"""Shared by the benchmark scripts: run one command as a child and report its
-wall time and peak RSS (not collected by pytest)."""
+"""Shared by the benchmark scripts: the rotcli to time, and one command run as a
+child with its wall time and peak RSS (not collected by pytest)."""
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
 import textwrap
 
-__all__ = ["measure"]
+__all__ = ["measure", "rotcli_script"]
+
+def rotcli_script() -> str:
+    """The ``rotcli`` console script beside this interpreter (what a venv user runs), else
+    the one on PATH -- which may be a wrapper (pyenv's shims: a bash script, ~0.1 s a run)."""
+    beside = os.path.join(os.path.dirname(sys.executable), "rotcli")
+    if os.path.exists(beside):
+        return beside
+    found = shutil.which("rotcli")
+    if found is None:
+        raise SystemExit("no rotcli script beside sys.executable or on PATH (pip install -e .)")
+    return found
+
 
 # Runs one command as its child and reports its wall time and peak RSS.
 MEASURE = textwrap.dedent("""\
