@@ -36,6 +36,14 @@
 
 typedef unsigned __int128 u128;
 
+/* The per-value functions of the loops: gcc left some of them as calls
+ * (measured: inlined, a chunk takes ~6 % less time). */
+#if defined(__GNUC__)
+#define ALWAYS_INLINE static inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE static inline
+#endif
+
 /* powers of ten, filled by init_tables() (tables.c) when the module loads */
 extern u128 P10[39];      /* 10^0 .. 10^38 as 128-bit integers */
 extern double D10[23];    /* 10^0 .. 10^22, exact doubles */
@@ -80,7 +88,7 @@ static inline int lower_eq(const char *p, const char *end, const char *word) {
 
 /* w * 10^e10 with a sign, correctly rounded: NUM_OK, or NUM_LATER when the
  * value needs float() (an exponent too far for the 128-bit ratio). */
-static inline int finish_number(uint64_t w, int e10, int neg, double *out) {
+ALWAYS_INLINE int finish_number(uint64_t w, int e10, int neg, double *out) {
     if (w == 0) {   /* 0, 0.000, 0e999: a signed zero */
         *out = neg ? -0.0 : 0.0;
         return NUM_OK;
@@ -163,7 +171,7 @@ static inline int parse_number(const char *p, const char *end, char dsep, double
  * p and ending at `le` or at a byte equal to stop1 or stop2: its value (the
  * same as parse_number's) and end; 0 for any other text (then the caller finds
  * the field's end and uses parse_number). */
-static inline int plain_number(const char *buf, Py_ssize_t p, Py_ssize_t le, char stop1,
+ALWAYS_INLINE int plain_number(const char *buf, Py_ssize_t p, Py_ssize_t le, char stop1,
                                char stop2, char dsep, Py_ssize_t *endp, double *out) {
     Py_ssize_t q = p;
     int neg = 0;
@@ -238,7 +246,7 @@ static inline uint64_t put_low(char *end, uint64_t x, int n) {
 }
 
 /* Q * 10^-p as "ip.fp" with p decimals (no point when p == 0), sign first; the length */
-static inline int write_scaled(char *buf, int neg, uint64_t Q, int p) {
+ALWAYS_INLINE int write_scaled(char *buf, int neg, uint64_t Q, int p) {
     int nq = ndigits_u64(Q);
     int ni = nq > p ? nq - p : 1;
     int len = neg + ni + (p ? p + 1 : 0);
@@ -332,7 +340,7 @@ static inline int repr_fixed_range(double v, char *buf) {
 
 /* '%.Nf' % v (0 <= p <= 22, finite v) into buf; returns the length, or 0 when
  * the rounded value does not fit in 64 bits (the caller falls back). */
-static inline int fixed(double v, int p, char *buf) {
+ALWAYS_INLINE int fixed(double v, int p, char *buf) {
     uint64_t bits;
     memcpy(&bits, &v, 8);
     int neg = (int)(bits >> 63);
