@@ -35,9 +35,10 @@ from dataclasses import dataclass, field
 from rotcli.errors import DataError
 from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths, run_chunk
 from rotcli.io.layout import Layout, Reader, read_prologue
-from rotcli.io.records import (DEFAULT_COLUMNS, WARN_LIMIT, ColumnEdit, PointFileOptions,
+from rotcli.io.records import (DEFAULT_COLUMNS, ColumnEdit, PointFileOptions,
                                open_source)
 from rotcli.io.sink import TransformSink
+from rotcli.io.tally import ReportTally
 
 __all__ = ["BLOCK_SIZE", "BlockPlan", "BlockOut", "plan_blocks", "count_lines", "run_block",
            "write_blocks"]
@@ -165,30 +166,16 @@ def run_block(path: str, start: int, end: int, first_line: int, layout: Layout,
 def write_blocks(plan: BlockPlan, outs: Iterable[BlockOut], fh,
                  report: Callable[[str], None] = lambda msg: None) -> tuple[int, int]:
     """Write ``plan.head`` and each block's output (in order) to ``fh``; returns (rows, skipped)."""
-    name = plan.source
-    rows = skipped = warned = 0
-    warn_counts: dict[str, int] = {}
-    notices: dict[str, list[int]] = {}
+    rows = skipped = 0
+    tally = ReportTally(plan.source)
     fh.write(plan.head)
     for out in outs:
-        events = list(out.events)
-        for ln, reason in out.warn_lines:
-            if warned < WARN_LIMIT:
-                events.append((ln, f"warning: {name}:{ln}: {reason}"))
-            warned += 1
-            warn_counts[reason] = warn_counts.get(reason, 0) + 1
-        for reason, first, count in out.notices:
-            notices.setdefault(reason, [first, 0])[1] += count
-        events.sort(key=lambda e: e[0])
+        messages = tally.chunk_messages(out.events, out.warn_lines, out.notices)
         fh.write(out.data)
-        for _, msg in events:
+        for msg in messages:
             report(msg)
         rows += out.rows
         skipped += out.skipped
-    if warned > WARN_LIMIT:
-        for reason, count in warn_counts.items():
-            report(f"warning: {name}: {reason} on {count} rows in total")
-    for reason, (first, count) in notices.items():
-        report(f"warning: {name}:{first}: {reason} "
-               f"({count} row{'s' if count != 1 else ''}, this the first)")
+    for msg in tally.final_messages():
+        report(msg)
     return rows, skipped

@@ -67,6 +67,7 @@ from rotcli.io.records import (DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS, WARN_LIMIT, 
                                PointFileOptions, RowResult, Summary, check_delimiter, open_source,
                                source_name)
 from rotcli.io.sink import ChunkOut, PointSink, TransformSink
+from rotcli.io.tally import ReportTally
 
 __all__ = ["PointFileOptions", "ColumnEdit", "RowResult", "Summary", "process_points",
            "run_points", "chunks", "source_name", "check_delimiter", "DEFAULT_COLUMNS",
@@ -95,30 +96,21 @@ class _Run:
 
     def stream(self, reader, rest, lineno, out, head: bytes, consumed: int) -> tuple[int, int, int]:
         """Write every chunk; returns (rows, skipped, warned)."""
-        rows = skipped = warned = 0
-        warn_counts: dict[str, int] = {}
-        notices: dict[str, list[int]] = {}   # reason -> [first line, count]
+        rows = skipped = 0
+        tally = ReportTally(self.name)
         pending: deque = deque()
 
         def emit(item):
-            nonlocal rows, skipped, warned, consumed, head
+            nonlocal rows, skipped, consumed, head
             fut, nbytes = item
             res = fut.result()
-            events = list(res.events)
-            for ln, reason in res.warn_lines:
-                if warned < WARN_LIMIT:
-                    events.append((ln, f"warning: {self.name}:{ln}: {reason}"))
-                warned += 1
-                warn_counts[reason] = warn_counts.get(reason, 0) + 1
-            for reason, first, count in res.notices:   # chunks come in file order
-                notices.setdefault(reason, [first, 0])[1] += count
-            events.sort(key=lambda e: e[0])
+            messages = tally.chunk_messages(res.events, res.warn_lines, res.notices)
             if head is not None:
                 out.write(head)
                 head = None
             out.write(res.data)
             self.sink.emit(res)
-            for _, msg in events:
+            for msg in messages:
                 self.report(msg)
             rows += res.rows
             skipped += res.skipped
@@ -159,13 +151,9 @@ class _Run:
                     fut.cancel()
         if head is not None:   # no data lines at all
             out.write(head)
-        if warned > WARN_LIMIT:
-            for reason, count in warn_counts.items():
-                self.report(f"warning: {self.name}: {reason} on {count} rows in total")
-        for reason, (first, count) in notices.items():
-            self.report(f"warning: {self.name}:{first}: {reason} "
-                        f"({count} row{'s' if count != 1 else ''}, this the first)")
-        return rows, skipped, warned
+        for msg in tally.final_messages():
+            self.report(msg)
+        return rows, skipped, tally.warned
 
     def _executor(self, *, big: bool):
         """(executor, submit(chunk, first_line) -> Future, chunks in flight):
