@@ -134,20 +134,6 @@ def cct_child(src_ws: str, dst: str) -> tuple[float, float]:
     return secs, rss
 
 
-def compare_texts(a_path: str, b_path: str) -> tuple[int, int, float]:
-    """(values compared, values whose text differs, max |difference|) of two CSV outputs."""
-    differ = total = 0
-    worst = 0.0
-    with open(a_path) as f, open(b_path) as g:
-        for a, b in zip(f, g):
-            for u, v in zip(a.rstrip("\n").split(",")[1:4], b.rstrip("\n").split(",")[1:4]):
-                total += 1
-                if u != v:
-                    differ += 1
-                    worst = max(worst, abs(float(u) - float(v)))
-    return total, differ, worst
-
-
 def compare_with_cct(rot_out: str, cct_out: str) -> tuple[int, int, float]:
     """(values compared, values whose text differs, max |difference|)."""
     differ = total = 0
