@@ -24,8 +24,8 @@ from rotcli.startup import guard_cli_startup
 
 guard_cli_startup()   # first: Ctrl-C while rotcli (the command) starts is quiet
 
-import importlib  # noqa: E402
 
+from rotcli.lazy import lazy_attributes  # noqa: E402
 from rotcli.errors import DataError, GimbalLockWarning, RenormalizedWarning, RotcliError, RotcliWarning
 from rotcli.math import __all__ as _math_all   # (rotcli.math loads its modules on first use)
 
@@ -74,14 +74,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rotcli' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)

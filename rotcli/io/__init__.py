@@ -29,6 +29,7 @@ Examples
 b'2.0 3.0 4.0\\n'
 """
 
+from rotcli.lazy import lazy_attributes
 from rotcli.io.atomic import atomic_output, atomic_outputs, check_not_input, open_output
 from rotcli.io.engine import process_points, run_points
 from rotcli.io.layout import Layout
@@ -73,16 +74,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rotcli.io' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)

@@ -14,7 +14,7 @@ rotation forms, one validator), :mod:`~rotcli.math.rotation` (`Rotation`),
 :mod:`~rotcli.math.affine` (PROJ's affine map).
 """
 
-import importlib
+from rotcli.lazy import lazy_attributes
 
 # Public name -> the submodule that defines it, imported on first use (module
 # __getattr__): a command loads only the modules it runs (``convert --opk`` needs
@@ -84,14 +84,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rotcli.math' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"rotcli.math.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_attributes(
+    __name__, {name: f"rotcli.math.{module}" for name, module in _EXPORTS.items()})
