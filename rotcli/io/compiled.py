@@ -163,10 +163,7 @@ class AffinePath:
         if steps.k != layout.k:
             raise ValueError(f"steps for {steps.k} coordinates, layout has {layout.k}")
         self.layout, self.steps = layout, steps
-        pieces = layout.plan.pieces(steps.m)   # checks m for in-place edits
-        if layout.has_header and layout.edit.mode != "inplace" and \
-                len(layout.edit.new_names) != steps.m:
-            raise ValueError(f"{len(layout.edit.new_names)} new_names for {steps.m} output columns")
+        pieces = layout.pieces(steps.m)
         self._pieces = np.array([(p.kind, p.a, p.b) for p in pieces], np.int32)
         fields = [c >> 2 for p in pieces if p.kind == SRC for c in (p.a, p.b) if c >= 0]
         self._need = max([layout.need] + fields)

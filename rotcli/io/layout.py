@@ -109,6 +109,24 @@ class Layout:
         """The one edit plan of the data lines (and of the header)."""
         return EditPlan(self.edit.mode, self.edited, self.sep)
 
+    def pieces(self, m: int):
+        """The plan's pieces of a data line for ``m`` new values, after the checks every
+        path makes: ``m`` equals the edited fields in place, or the new column names.
+
+        Examples
+        --------
+        >>> lay = Layout("p.csv", b",", PointFileOptions(), True, ("id", "x", "y", "z"),
+        ...              (1, 2, 3), ("x", "y", "z"), ColumnEdit("keep", ("a", "b")))
+        >>> lay.pieces(3)
+        Traceback (most recent call last):
+        ...
+        ValueError: 2 new_names for 3 output columns
+        """
+        pieces = self.plan.pieces(m)   # checks m for in-place edits
+        if self.has_header and self.edit.mode != "inplace" and len(self.edit.new_names) != m:
+            raise ValueError(f"{len(self.edit.new_names)} new_names for {m} output columns")
+        return pieces
+
     def fail(self, message: str, line: int, column=None) -> tuple[int, str]:
         """A bad row: raise DataError, or with ``skip_invalid`` its ``(line, report)``."""
         err = DataError(message, source=self.source, line=line, column=column)

@@ -181,9 +181,7 @@ class TransformSink(PointSink):
         if vals.ndim != 2 or vals.shape[0] != n:
             raise ValueError(f"transform returned shape {vals.shape} for {n} rows")
         m = vals.shape[1]
-        lay.plan.pieces(m)   # checks m for in-place edits
-        if lay.has_header and lay.edit.mode != "inplace" and len(lay.edit.new_names) != m:
-            raise ValueError(f"{len(lay.edit.new_names)} new_names for {m} output columns")
+        lay.pieces(m)   # the checks of m every path makes
         keep = np.ones(n, bool)
         events = []
         if invalid is not None:
