@@ -23,10 +23,8 @@ with the ratio.  Not a pytest file (no ``test_`` prefix).
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
-import statistics
 import sys
 import tempfile
 import textwrap
@@ -34,7 +32,7 @@ import time
 
 import numpy as np
 
-from benchutil import measure, rotcli_script
+from benchutil import pose_bench_arguments, print_table, rotcli_script, run_interleaved
 
 PANDAS_SCRIPT = textwrap.dedent("""\
     import sys
@@ -79,11 +77,7 @@ def read_output(path: str):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", type=int, default=1_000_000)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--keep-data", default=None, help="directory to keep the files in")
-    args = ap.parse_args()
+    args = pose_bench_arguments(__doc__)
 
     rotcli_cmd = [rotcli_script()]
     work = args.keep_data or tempfile.mkdtemp(prefix="bench_convert_")
@@ -108,10 +102,7 @@ def main() -> None:
             "rotcli -p 12": rotcli_cmd + ["convert", src, "--from", "opk", "--to", "quat",
                                           "--precision", "12", "-o", out_r + ".p12"],
         }
-        results = {name: [] for name in jobs}
-        for _ in range(args.repeat):   # interleaved, so that drift hits both alike
-            for name, cmd in jobs.items():
-                results[name].append(measure(cmd))
+        results = run_interleaved(jobs, args.repeat)
 
         # the outputs must agree
         a, b = read_output(out_r), read_output(out_p)
@@ -131,18 +122,7 @@ def main() -> None:
                 fa, fb = la.split(b","), lb.split(b",")
                 assert fa[0] == fb[0] and fa[4:] == fb[5:]
 
-        rows = []
-        for name in jobs:
-            walls = [r["wall"] for r in results[name]]
-            rows.append((name, statistics.median(walls), min(walls),
-                         max(r["peak_mb"] for r in results[name])))
-        ref = rows[1][1]
-        print()
-        print(f"{'':16} {'median s':>9} {'min s':>7} {'M poses/s':>10} {'peak RSS MB':>12} "
-              f"{'speed-up':>9}")
-        for name, med, mn, peak in rows:
-            print(f"{name:16} {med:9.2f} {mn:7.2f} {args.rows / med / 1e6:10.2f} {peak:12.0f} "
-                  f"{ref / med:8.2f}x")
+        print_table(results, args.rows, "pandas + scipy")
         print(f"\noutputs agree: max |Δq| = {diff:.2e} (≤ 1e-12; {diff12:.2e} with 12 decimals); "
               f"image and time columns "
               f"identical; median of {args.repeat}, wall clock, each run a fresh process")

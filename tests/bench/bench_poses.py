@@ -23,10 +23,8 @@ pycolmap (when installed) reads the rotcli file.  Not a pytest file.
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
-import statistics
 import sys
 import tempfile
 import textwrap
@@ -34,7 +32,7 @@ import time
 
 import numpy as np
 
-from benchutil import measure, rotcli_script
+from benchutil import pose_bench_arguments, print_table, rotcli_script, run_interleaved
 
 BASELINE = textwrap.dedent("""\
     import sys
@@ -114,11 +112,7 @@ def read_images(path: str) -> tuple[np.ndarray, list[str]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", type=int, default=1_000_000)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--keep-data", default=None, help="directory to keep the files in")
-    args = ap.parse_args()
+    args = pose_bench_arguments(__doc__)
 
     rotcli = [rotcli_script()]
     work = args.keep_data or tempfile.mkdtemp(prefix="bench_poses_")
@@ -139,27 +133,14 @@ def main() -> None:
             "rotcli -p 12": rotcli + ["poses", src, "--to", "colmap", "--precision", "12",
                                       "-o", out_r + ".p12"],
         }
-        results = {name: [] for name in jobs}
-        for _ in range(args.repeat):
-            for name, cmd in jobs.items():
-                results[name].append(measure(cmd))
+        results = run_interleaved(jobs, args.repeat)
         a, names_a = read_images(out_r)
         b, names_b = read_images(out_b)
         assert names_a == names_b and len(a) == args.rows
         dq = float(np.abs(a[:, :4] - b[:, :4]).max())
         dt = float(np.abs(a[:, 4:] - b[:, 4:]).max())
         assert dq <= 1e-12 and dt <= 1e-8, (dq, dt)
-        rows = []
-        for name in jobs:
-            walls = [r["wall"] for r in results[name]]
-            rows.append((name, statistics.median(walls), min(walls),
-                         max(r["peak_mb"] for r in results[name])))
-        ref = rows[1][1]
-        print(f"\n{'':16} {'median s':>9} {'min s':>7} {'M poses/s':>10} {'peak RSS MB':>12} "
-              f"{'speed-up':>9}")
-        for name, med, mn, peak in rows:
-            print(f"{name:16} {med:9.2f} {mn:7.2f} {args.rows / med / 1e6:10.2f} {peak:12.0f} "
-                  f"{ref / med:8.2f}x")
+        print_table(results, args.rows, "numpy + pandas")
         print(f"\noutputs agree: max |Δq| = {dq:.2e}, max |Δt| = {dt:.2e} m; median of "
               f"{args.repeat}, wall clock, each run a fresh process")
         print("rotcli:", " ".join(jobs["rotcli poses"]))

@@ -3,14 +3,16 @@ child with its wall time and peak RSS (not collected by pytest)."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import textwrap
 
-__all__ = ["measure", "rotcli_script"]
+__all__ = ["measure", "rotcli_script", "pose_bench_arguments", "run_interleaved", "print_table"]
 
 def rotcli_script() -> str:
     """The ``rotcli`` console script beside this interpreter (what a venv user runs), else
@@ -44,3 +46,32 @@ def measure(cmd: list[str]) -> dict:
     if info["rc"] != 0:
         raise SystemExit(f"{cmd} exited with {info['rc']}:\n{res.stderr}")
     return info
+
+
+def pose_bench_arguments(doc: str) -> argparse.Namespace:
+    """``--rows``, ``--repeat`` and ``--keep-data`` of the pose benchmarks."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=1_000_000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--keep-data", default=None, help="directory to keep the files in")
+    return ap.parse_args()
+
+
+def run_interleaved(jobs: dict[str, list[str]], repeat: int) -> dict[str, list[dict]]:
+    """:func:`measure` of every job, ``repeat`` rounds interleaved so that drift hits all alike."""
+    results: dict[str, list[dict]] = {name: [] for name in jobs}
+    for _ in range(repeat):
+        for name, cmd in jobs.items():
+            results[name].append(measure(cmd))
+    return results
+
+
+def print_table(results: dict[str, list[dict]], rows: int, base: str, unit: str = "poses") -> None:
+    """Median and minimum wall time, throughput, peak RSS and the speed-up over ``base``."""
+    med = {name: statistics.median(r["wall"] for r in runs) for name, runs in results.items()}
+    print(f"\n{'':16} {'median s':>9} {'min s':>7} {'M ' + unit + '/s':>10} {'peak RSS MB':>12} "
+          f"{'speed-up':>9}")
+    for name, runs in results.items():
+        peak = max(r["peak_mb"] for r in runs)
+        print(f"{name:16} {med[name]:9.2f} {min(r['wall'] for r in runs):7.2f} "
+              f"{rows / med[name] / 1e6:10.2f} {peak:12.0f} {med[base] / med[name]:8.2f}x")
