@@ -9,7 +9,7 @@ random decimal exponents (short and tie-prone decimals), and exact ties
 (k + 0.5)·10^-d -- and for each batch compares, value by value, the kernel's
 text with Python's own (``PyOS_double_to_string``, the function behind
 ``repr`` and ``'%.Nf'``, with a negative zero written without its sign), for
-the lossless mode and ``precision`` 0, 3, 6 and 9 in turn.  Prints, per mode,
+the lossless mode and ``precision`` 0, 3, 6, 8, 9, 12, 16 and 17 in turn.  Prints, per mode,
 how many values were compared, how many the kernel formatted itself (the rest
 it hands to Python, by design) and the first mismatch, if any (then exit 1).
 Not a pytest file: it takes minutes.
@@ -24,7 +24,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-MODES = [-1, 0, 3, 6, 9]
+# 8/9 and 16/17: where the kernel's word stores of the decimals change shape
+MODES = [-1, 0, 3, 6, 8, 9, 12, 16, 17]
 BATCH = 1_000_000
 
 

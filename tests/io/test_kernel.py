@@ -51,6 +51,9 @@ def hostile_doubles():
     vals += [math.nextafter(2.0 ** k, 0) for k in range(-1000, 1024)]
     vals += [(k + 0.5) / 10 ** d for k in range(0, 2000, 7) for d in range(0, 8)]
     vals += [10.0 ** k for k in range(-20, 20)]
+    # integer parts of 8 and 9 digits: where the kernel's word stores give way
+    vals += [math.nextafter(1e8, 0), 1e8, 99999999.5, 99999999.99999999, 12345678.123456789,
+             math.nextafter(1e7, 0), 1e7 + 0.5]
     rng = np.random.default_rng(5)
     vals += rng.integers(0, 2 ** 64, 8000, dtype=np.uint64).view(np.float64).tolist()
     vals += (rng.uniform(-1, 1, 8000) * 10.0 ** rng.integers(-6, 17, 8000)).tolist()
@@ -59,7 +62,7 @@ def hostile_doubles():
 
 
 @needs_kernel
-@pytest.mark.parametrize("p", [None, 0, 1, 3, 6, 9, 12, 17, 22])
+@pytest.mark.parametrize("p", [None, 0, 1, 3, 6, 8, 9, 12, 16, 17, 22])
 def test_kernel_texts_are_repr_and_percent_f(p):
     vals = hostile_doubles()
     got = kernel_texts(vals, p)

@@ -245,8 +245,47 @@ static inline uint64_t put_low(char *end, uint64_t x, int n) {
     return x;
 }
 
+/* The 8 digits of x < 10^8 (zero-padded) as ASCII bytes of one word, the
+ * leading digit in the lowest byte (so that a little-endian store writes
+ * them in order): 4-, 2- and 1-digit lanes split with multiplications. */
+ALWAYS_INLINE uint64_t digits8_word(uint32_t x) {
+    uint64_t hi = x / 10000, lo = x - hi * 10000;
+    uint64_t v = hi | (lo << 32);                               /* two 4-digit lanes */
+    uint64_t h = ((v * 10486) >> 20) & 0x0000007F0000007FULL;   /* lane / 100 */
+    v = h | ((v - h * 100) << 16);                              /* four 2-digit lanes */
+    h = ((v * 103) >> 10) & 0x000F000F000F000FULL;              /* lane / 10 */
+    v = h | ((v - h * 10) << 8);                                /* eight digits */
+    return v | 0x3030303030303030ULL;
+}
+
+/* Q / 10^p for p <= 16 by constant divisions (one switch, taken the same way
+ * for a whole file) */
+ALWAYS_INLINE uint64_t div_pow10(uint64_t Q, int p) {
+    switch (p) {
+    case 0: return Q;
+    case 1: return Q / 10ULL;
+    case 2: return Q / 100ULL;
+    case 3: return Q / 1000ULL;
+    case 4: return Q / 10000ULL;
+    case 5: return Q / 100000ULL;
+    case 6: return Q / 1000000ULL;
+    case 7: return Q / 10000000ULL;
+    case 8: return Q / 100000000ULL;
+    case 9: return Q / 1000000000ULL;
+    case 10: return Q / 10000000000ULL;
+    case 11: return Q / 100000000000ULL;
+    case 12: return Q / 1000000000000ULL;
+    case 13: return Q / 10000000000000ULL;
+    case 14: return Q / 100000000000000ULL;
+    case 15: return Q / 1000000000000000ULL;
+    default: return Q / 10000000000000000ULL;
+    }
+}
+
+ALWAYS_INLINE void store8(char *w, uint64_t word) { memcpy(w, &word, 8); }
+
 /* Q * 10^-p as "ip.fp" with p decimals (no point when p == 0), sign first; the length */
-ALWAYS_INLINE int write_scaled(char *buf, int neg, uint64_t Q, int p) {
+static inline int write_scaled_slow(char *buf, int neg, uint64_t Q, int p) {
     int nq = ndigits_u64(Q);
     int ni = nq > p ? nq - p : 1;
     int len = neg + ni + (p ? p + 1 : 0);
@@ -259,6 +298,34 @@ ALWAYS_INLINE int write_scaled(char *buf, int neg, uint64_t Q, int p) {
     put_low(end, ip, ni);
     if (neg) buf[0] = '-';
     return len;
+}
+
+/* Q * 10^-p as "ip.fp" with p decimals (no point when p == 0), sign first; the
+ * length.  Integer parts up to 8 digits and up to 16 decimals by whole-word
+ * stores (which may write up to 8 bytes past the text: callers give each value
+ * SLOT bytes); others by write_scaled_slow. */
+ALWAYS_INLINE int write_scaled(char *buf, int neg, uint64_t Q, int p) {
+    if (p > 16) return write_scaled_slow(buf, neg, Q, p);
+    uint64_t ip = div_pow10(Q, p), fr = Q - ip * U10[p];
+    if (ip >= 100000000) return write_scaled_slow(buf, neg, Q, p);
+    int ni = ip ? ndigits_u64(ip) : 1;
+    char *w = buf;
+    *w = '-';
+    w += neg;
+    store8(w, digits8_word((uint32_t)ip) >> (8 * (8 - ni)));
+    w += ni;
+    if (p) {
+        *w++ = '.';
+        if (p <= 8) {
+            store8(w, digits8_word((uint32_t)fr) >> (8 * (8 - p)));
+        } else {
+            uint64_t fh = fr / 100000000, fl = fr - fh * 100000000;
+            store8(w, digits8_word((uint32_t)fh) >> (8 * (16 - p)));
+            store8(w + p - 8, digits8_word((uint32_t)fl));
+        }
+        w += p;
+    }
+    return (int)(w - buf);
 }
 
 /* repr(v) for 2^-13 <= |v| < 1e16 into buf; returns its length, or 0 when the
