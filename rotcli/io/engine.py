@@ -8,7 +8,8 @@ Conventions
   and handed to the *sink* (:mod:`rotcli.io.sink`), whose output is written in
   file order.  Two worker threads process consecutive chunks (at most three in
   flight); reading, writing, ``report`` and ``PointSink.emit`` stay in the
-  calling thread.  With ``processes=True`` (the CLI) on the numpy engine and more
+  calling thread.  An input of one chunk is processed in the calling thread
+  (no threads started, ``concurrent.futures`` not imported: start-up).  With ``processes=True`` (the CLI) on the numpy engine and more
   than 4 MiB of input, the workers are instead processes forked from this one,
   because ``repr`` and much of numpy's line work hold the GIL.
 - Paths, tried in order, all giving identical bytes: the compiled path
@@ -51,7 +52,6 @@ import signal
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import BrokenExecutor, Future, ThreadPoolExecutor
 from typing import Literal
 
 import numpy as np
@@ -98,12 +98,9 @@ class _Run:
         """Write every chunk; returns (rows, skipped, warned)."""
         rows = skipped = 0
         tally = ReportTally(self.name)
-        pending: deque = deque()
 
-        def emit(item):
+        def emit(res: ChunkOut, nbytes: int):
             nonlocal rows, skipped, consumed, head
-            fut, nbytes = item
-            res = fut.result()
             messages = tally.chunk_messages(res.events, res.warn_lines, res.notices)
             if head is not None:
                 out.write(head)
@@ -129,31 +126,41 @@ class _Run:
         big = len(ahead) == _PROCESSES_AFTER
         if big:   # chunk buffers reused, not faulted in afresh (rotcli.io.malloc)
             tune_malloc()
+        if not self.workers or len(ahead) <= 1:
+            # one chunk (or no workers: profiling, debugging): no threads, and
+            # a one-shot command does not import concurrent.futures
+            for chunk, first in itertools.chain(ahead, todo):
+                emit(self.chunk(chunk, first), len(chunk))
+        else:
+            self._pooled(itertools.chain(ahead, todo), big, emit)
+        if head is not None:   # no data lines at all
+            out.write(head)
+        for msg in tally.final_messages():
+            self.report(msg)
+        return rows, skipped, tally.warned
+
+    def _pooled(self, todo, big: bool, emit) -> None:
+        """Chunks through worker threads (or forked processes), emitted in order."""
+        from concurrent.futures import BrokenExecutor
+
+        pending: deque = deque()
         pool, submit, depth = self._executor(big=big)
         with pool:
             try:
-                for chunk, first in itertools.chain(ahead, todo):
-                    if self.workers:
-                        fut = submit(chunk, first)
-                    else:   # synchronous (profiling, debugging)
-                        fut = Future()
-                        fut.set_result(self.chunk(chunk, first))
-                    pending.append((fut, len(chunk)))
+                for chunk, first in todo:
+                    pending.append((submit(chunk, first), len(chunk)))
                     if len(pending) >= depth:
-                        emit(pending.popleft())
+                        fut, nbytes = pending.popleft()
+                        emit(fut.result(), nbytes)
                 while pending:
-                    emit(pending.popleft())
+                    fut, nbytes = pending.popleft()
+                    emit(fut.result(), nbytes)
             except BrokenExecutor:   # a forked worker died (the kernel's OOM killer, say)
                 raise DataError("a worker process stopped unexpectedly (out of memory?)",
                                 source=self.name) from None
             finally:   # on an error: do not start the chunks still queued
                 for fut, _ in pending:
                     fut.cancel()
-        if head is not None:   # no data lines at all
-            out.write(head)
-        for msg in tally.final_messages():
-            self.report(msg)
-        return rows, skipped, tally.warned
 
     def _executor(self, *, big: bool):
         """(executor, submit(chunk, first_line) -> Future, chunks in flight):
@@ -178,6 +185,8 @@ class _Run:
                 finally:
                     signal.pthread_sigmask(signal.SIG_SETMASK, held)
                 return pool, lambda chunk, line: pool.submit(_chunk_in_worker, chunk, line), 4
+        from concurrent.futures import ThreadPoolExecutor
+
         pool = ThreadPoolExecutor(max_workers=max(self.workers, 1))
         return pool, lambda chunk, line: pool.submit(self.chunk, chunk, line), 3
 

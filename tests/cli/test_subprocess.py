@@ -77,7 +77,8 @@ def test_convert_does_not_import_pyproj_or_rich():
 
 
 def test_transform_of_a_csv_loads_no_las_pyproj_or_rich(tmp_path):
-    # The point-file path of a CSV: the LAS module (and laspy), pyproj and rich stay unloaded.
+    # The point-file path of a CSV: the LAS module (and laspy), pyproj and rich stay unloaded;
+    # a file of one chunk starts no threads (concurrent.futures not loaded).
     src, dst = tmp_path / "p.csv", tmp_path / "out.csv"
     src.write_text("x,y,z\n1,2,3\n4,5,6\n")
     code = (
@@ -86,7 +87,7 @@ def test_transform_of_a_csv_loads_no_las_pyproj_or_rich(tmp_path):
         f"rc = main(['transform', {str(src)!r}, '--opk', '10', '20', '30', '--translation', "
         f"'100', '200', '0', '-o', {str(dst)!r}])\n"
         "print(rc, *sorted(name for name in sys.modules if name == 'rotcli.io.las' or "
-        "name.split('.')[0] in ('laspy', 'lazrs', 'pyproj', 'rich')))\n"
+        "name.split('.')[0] in ('laspy', 'lazrs', 'pyproj', 'rich', 'concurrent')))\n"
     )
     proc = _run([sys.executable, "-c", code])
     assert proc.returncode == 0, proc.stderr
