@@ -10,8 +10,9 @@ Conventions
   :func:`job_in_worker` is the same in a worker: messages are collected and a
   bad file becomes :attr:`JobResult.error`.
 - In a pool worker (:func:`worker_start`) Ctrl-C between jobs is noted and no
-  further job starts; during a job it raises, so the atomic output removes its
-  temporary file.
+  further job starts; during a job the first one raises, so the atomic output
+  removes its temporary file, and later ones (the parent forwards Ctrl-C too)
+  cannot interrupt that clean-up.
 """
 
 from __future__ import annotations
@@ -148,13 +149,18 @@ def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> Jo
     reports: list[str] = []
     in_pool = signal.getsignal(signal.SIGINT) is _note_interrupt
     if in_pool:   # during a job Ctrl-C raises, so that the temporary output is removed
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGINT, _interrupt_once)
     try:
         result = recipe.run(spec, source, output, report=reports.append)
     except (DataError, OSError, MemoryError) as err:
         result = JobResult(source, output, error=error_text(err))
-    except KeyboardInterrupt:   # the output's temporary file is already removed
+    except KeyboardInterrupt:
         _INTERRUPTED = True
+        # the atomic output removed its temporary file while this unwound; one the
+        # interrupt caught just after its creation is still listed there
+        from rotcli.io.atomic import remove_temporary_files
+
+        remove_temporary_files()
         raise
     finally:
         if in_pool:
@@ -166,6 +172,16 @@ def job_in_worker(recipe: Recipe, spec: JobSpec, source: str, output: str) -> Jo
 def _note_interrupt(signum, frame) -> None:
     global _INTERRUPTED
     _INTERRUPTED = True
+
+
+def _interrupt_once(signum, frame) -> None:
+    """During a job the first Ctrl-C raises KeyboardInterrupt; later ones are only
+    noted.  A terminal's Ctrl-C reaches the worker and the parent forwards it too: the
+    second must not cut short the removal of the temporary output (seen: a .tmp left)."""
+    global _INTERRUPTED
+    if not _INTERRUPTED:
+        _INTERRUPTED = True
+        raise KeyboardInterrupt
 
 
 def worker_start() -> None:

@@ -69,8 +69,8 @@ at_signal_exit(remove_temporary_files)
 
 
 def _create_temporary(directory: str, name: str) -> tuple[int, str]:
-    """``(fd, path)`` of a new file ``.<name>.<8 random letters>.tmp`` in ``directory``,
-    created exclusively with mode 0o600 -- what ``tempfile.mkstemp`` does, without
+    """``(fd, path)`` of a new file ``.<name>.<8 random letters>.tmp`` in ``directory``
+    (and in ``_LIVE``), created exclusively with mode 0o600 -- what ``tempfile.mkstemp`` does, without
     importing tempfile, which brings shutil, bz2, lzma and random (~4 ms of every
     command run with ``-o``).
 
@@ -86,10 +86,15 @@ def _create_temporary(directory: str, name: str) -> tuple[int, str]:
     for _ in range(10000):
         letters = "".join(_TMP_LETTERS[b % len(_TMP_LETTERS)] for b in os.urandom(8))
         path = os.path.join(directory, f".{name}.{letters}.tmp")
+        _LIVE.add(path)   # before it exists: an interrupt just after os.open still finds it
         try:
             return os.open(path, _TMP_FLAGS, 0o600), path
-        except FileExistsError:
+        except FileExistsError:   # someone else's
+            _LIVE.discard(path)
             continue
+        except OSError:
+            _LIVE.discard(path)
+            raise
     raise FileExistsError(errno.EEXIST, "No usable temporary file name found", directory)
 
 
@@ -200,8 +205,7 @@ class _Pending:
             directory, name = os.path.split(self.real)
             try:
                 with signals_deferred():
-                    fd, self.tmp = _create_temporary(directory, name)
-                    _LIVE.add(self.tmp)
+                    fd, self.tmp = _create_temporary(directory, name)   # (in _LIVE)
             except OSError as err:
                 raise _write_error(err, path) from None
         self.raw = os.fdopen(fd, "wb", buffering=1 << 20)

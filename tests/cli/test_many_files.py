@@ -181,3 +181,46 @@ def test_ctrl_c_leaves_no_partial_output_and_starts_nothing_more(tmp_path):
     left = sorted(p.name for p in out.iterdir())
     assert not [n for n in left if n.endswith(".tmp")]
     assert len(left) <= 2     # at most the files that were finishing; none started after
+
+
+def test_a_second_ctrl_c_in_a_worker_does_not_cut_its_clean_up_short(tmp_path, monkeypatch):
+    # A terminal's Ctrl-C reaches a -j worker, and the parent forwards it too: the second
+    # one landed while the first one's unwinding removed the temporary output (a .tmp was
+    # left behind).  Here both are sent by the job itself, the second as the clean-up begins.
+    import os
+    import signal
+
+    from rotcli.cli import jobs
+    from rotcli.io import PointFileOptions, atomic
+    from rotcli.io.lasoptions import LasOptions
+
+    class Interrupted(jobs.Recipe):
+        processes = False
+
+        def make(self):
+            def transform(values):
+                os.kill(os.getpid(), signal.SIGINT)   # the first Ctrl-C, during the job
+                return values
+            return transform
+
+    discard = atomic._Pending.discard
+
+    def second_ctrl_c_then_discard(pending):
+        os.kill(os.getpid(), signal.SIGINT)
+        discard(pending)
+
+    monkeypatch.setattr(atomic._Pending, "discard", second_ctrl_c_then_discard)
+    monkeypatch.setattr(jobs, "_INTERRUPTED", False)
+    src, dst = tmp_path / "p.csv", tmp_path / "out.csv"
+    src.write_text("x,y,z\n1,2,3\n")
+    spec = jobs.JobSpec(PointFileOptions(), LasOptions())
+    previous = signal.signal(signal.SIGINT, jobs._note_interrupt)   # as worker_start sets it
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            jobs.job_in_worker(Interrupted(), spec, str(src), str(dst))
+        assert jobs._INTERRUPTED
+        # and the next job is not started
+        assert "not started" in jobs.job_in_worker(Interrupted(), spec, str(src), str(dst)).error
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]
