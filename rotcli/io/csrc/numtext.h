@@ -424,10 +424,13 @@ ALWAYS_INLINE int fixed(double v, int p, char *buf) {
     } else if (-e >= 128) {
         q = 0;                                  /* num < 2^127 <= half: rounds to 0 */
     } else {
+        /* round half to even without a branch (its direction is a coin toss):
+         * num + (half - 1) + (the kept lowest bit) carries into bit sh exactly
+         * when the dropped part is over half, or half and the kept part odd;
+         * no overflow: num < 2^126.1, half <= 2^126 */
         int sh = -e;
-        q = num >> sh;
-        u128 rem = num & (((u128)1 << sh) - 1), half = (u128)1 << (sh - 1);
-        if (rem > half || (rem == half && (q & 1))) q++;
+        u128 odd = (num >> sh) & 1;
+        q = (num + ((((u128)1) << (sh - 1)) - 1) + odd) >> sh;
     }
     if (q >> 64) return 0;
     uint64_t Q = (uint64_t)q;
