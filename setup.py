@@ -42,7 +42,8 @@ FLAGS = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fa
                                             "-std=gnu11"]
 
 SOURCES = [f"rotcli/io/csrc/{name}.c" for name in ("module", "tables", "twostep", "affine")]
-HEADERS = ["rotcli/io/csrc/numtext.h", "rotcli/io/csrc/kernel.h"]
+HEADERS = [f"rotcli/io/csrc/{name}.h" for name in ("numtext", "numparse", "numformat", "fields",
+                                                  "kernel")]
 
 setup(
     ext_modules=[Extension("rotcli.io._kernel", SOURCES, depends=HEADERS,
