@@ -6,8 +6,10 @@ Generates ``id,x,y,z`` files (x ~ U(480000, 520000), y ~ U(4.2e6, 4.3e6),
 z ~ U(0, 500), 3 decimals) with 1 M rows (and 10 M with ``--big``) and applies
 the forward affine ``X = T + R·x`` with ``R = R_x(1.2°)·R_y(-0.7°)·R_z(35.5°)``
 and ``T = (-500000, -4250000, 0)``.  Every measured run is a child process,
-wall clock including its start-up, best of R (default 1) runs; peak RSS from
-``os.wait4``; each run writes a file that does not exist yet; with
+wall clock including its start-up, best of R (default 1) rounds, in each of
+which a job and its baselines run in turn (this machine has slow spells that
+must hit them alike); peak RSS from ``os.wait4``; each run writes a file that
+does not exist yet; with
 ``PYTHONDONTWRITEBYTECODE`` set, children get a bytecode cache (as an installed
 rotcli has its .pyc files).  Jobs, each side by side with its baseline in the same run:
 
@@ -241,9 +243,15 @@ def cli_argv(src: str, dst: str, precision: int | None) -> list[str]:
     return argv + (["--precision", str(precision)] if precision is not None else [])
 
 
-def best(fn, repeat: int):
-    runs = [fn() for _ in range(repeat)]
-    return min(runs, key=lambda r: r[0])
+def best_interleaved(fns, repeat: int) -> list[tuple[float, float]]:
+    """The best (seconds, peak MB) of each of ``fns`` over ``repeat`` rounds, each round
+    running every one in turn (in reverse order every other round): this machine has
+    slow spells of tens of seconds, which must hit a job and its baseline alike."""
+    runs: list[list] = [[] for _ in fns]
+    for r in range(repeat):
+        for i in (range(len(fns)) if r % 2 == 0 else reversed(range(len(fns)))):
+            runs[i].append(fns[i]())
+    return [min(rs, key=lambda x: x[0]) for rs in runs]
 
 
 CHILD_ENV = dict(os.environ)   # main() gives the children a bytecode cache if need be
@@ -297,7 +305,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--big", action="store_true", help="also 10 M points")
     ap.add_argument("--rows", type=int, nargs="*", help="row counts (default 1e6 [1e7])")
-    ap.add_argument("--repeat", type=int, default=1, help="runs per job (best is kept)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds (in each, a job and its baselines run in turn; the best is kept)")
     ap.add_argument("--numpy-big", action="store_true", help="numpy loadtxt/savetxt at 10 M too")
     ap.add_argument("--keep", help="directory for the files (default: a temporary one)")
     ap.add_argument("--generate", nargs=3, metavar=("CSV", "XYZ", "N"), help=argparse.SUPPRESS)
@@ -328,7 +337,7 @@ def main() -> None:
     numpy_env = dict(CHILD_ENV, ROTCLI_ENGINE="numpy")
     engine = subprocess.run([rotcli_script(), "--version"], capture_output=True, env=CHILD_ENV,
                             text=True).stdout.splitlines()[1]
-    print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat}")
+    print(f"rotcli {engine}; {os.cpu_count()} CPUs; best of {args.repeat} interleaved rounds")
     try:
         for n in sizes:
             src = os.path.join(tmp, f"pts{n}.csv")
@@ -359,26 +368,29 @@ def main() -> None:
 
             for prec, tag in ((6, "6"), (None, "l")):
                 what = f"--precision {prec}" if prec is not None else "lossless"
+                jobs = [lambda: timed_child(cli_argv(src, out["c" + tag], prec)),
+                        lambda: timed_child(cli_argv(src, out["n" + tag], prec), numpy_env)]
+                if have_polars:
+                    jobs.append(lambda: polars_child(src, out["p" + tag], prec))
+                compiled, numpy_engine, *polars = best_interleaved(jobs, args.repeat)
                 base = None
                 if have_polars:
                     base = row(f"polars lazy ({'float_precision=6' if prec else 'default floats'})",
-                               best(lambda: polars_child(src, out["p" + tag], prec), args.repeat))
-                row(f"rotcli transform {what} (compiled)",
-                    best(lambda: timed_child(cli_argv(src, out["c" + tag], prec)), args.repeat), base)
-                row(f"rotcli transform {what} (numpy engine)",
-                    best(lambda: timed_child(cli_argv(src, out["n" + tag], prec), numpy_env),
-                         args.repeat), base)
+                               polars[0])
+                row(f"rotcli transform {what} (compiled)", compiled, base)
+                row(f"rotcli transform {what} (numpy engine)", numpy_engine, base)
                 assert same_bytes(out["c" + tag], out["n" + tag]), "the engines disagree"
                 if have_polars and prec is not None:
                     total, differ, worst = compare_columns(out["c" + tag], out["p" + tag])
                     print(f"  rotcli vs polars: {total:,} values, {differ:,} texts differ "
                           f"(max |diff| {worst:.2g})")
                     assert worst <= 1.0001e-6, "rotcli and polars disagree beyond the last decimal"
-            base = None
+            jobs = [lambda: timed_child(cli_argv(src, out["c3"], 3))]
             if have_cct:
-                base = row("cct -d 3 (PROJ)", best(lambda: cct_child(ws, out["cct"]), args.repeat))
-            c3 = row("rotcli transform --precision 3 (compiled)",
-                     best(lambda: timed_child(cli_argv(src, out["c3"], 3)), args.repeat), base)
+                jobs.append(lambda: cct_child(ws, out["cct"]))
+            rotcli3, *cct = best_interleaved(jobs, args.repeat)
+            base = row("cct -d 3 (PROJ)", cct[0]) if have_cct else None
+            c3 = row("rotcli transform --precision 3 (compiled)", rotcli3, base)
             if have_cct:
                 total, differ, worst = compare_with_cct(out["c3"], out["cct"])
                 print(f"  rotcli vs cct: {total:,} values, {differ:,} texts differ "
