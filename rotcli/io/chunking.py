@@ -76,6 +76,16 @@ def chunks(reader: Reader, buf: bytes, size: int = CHUNK_SIZE, *, first_line: in
                 data = reader.read(want - have)
                 parts.append(data)
                 have += len(data)
+            last = parts[-1]
+            end = last.rfind(b"\n") + 1
+            if want == size and end and not reader.eof:
+                # the common case, the chunk ends in the last read: its bytes copied
+                # once (not joined and then sliced); the partial line is kept
+                parts[-1] = memoryview(last)[:end]
+                chunk = b"".join(parts)
+                buf = last[end:]
+                yield item(chunk)
+                continue
             buf = b"".join(parts)   # one copy per growth step
         if not buf:
             return

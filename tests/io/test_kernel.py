@@ -208,3 +208,17 @@ def test_version_names_the_engine(monkeypatch):
     monkeypatch.delenv("ROTCLI_ENGINE")
     assert engine_name() == ("compiled" if kernel_available() else "numpy")
     assert engine_line().startswith(f"engine {engine_name()} (")
+
+
+@needs_kernel
+def test_kernel_counts_newlines_like_bytes_count():
+    # 16-byte blocks summed 255 at a time, then 8-byte words, then bytes: every seam
+    from rotcli.io import _kernel
+
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 7, 8, 15, 16, 17, 16 * 255 - 1, 16 * 255, 16 * 255 + 9, 3 * 16 * 255 + 23):
+        for share in (0.0, 0.03, 0.5, 1.0):
+            data = np.where(rng.random(n) < share, 10, rng.integers(0, 256, n)).astype(np.uint8)
+            data = data.tobytes()
+            assert _kernel.count_lines(data) == data.count(b"\n"), (n, share)
+            assert _kernel.count_lines(memoryview(data)[3:]) == data[3:].count(b"\n")

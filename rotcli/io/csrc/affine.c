@@ -7,6 +7,10 @@
 #include "fields.h"
 #include "kernel.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 /* ------------------------------------------------------------------ affine() */
 
 #define MAXK 8
@@ -199,7 +203,8 @@ done:
     return result;
 }
 
-/* count_lines(data) -> the number of b"\n" bytes, eight bytes at a time */
+/* count_lines(data) -> the number of b"\n" bytes: sixteen bytes at a time with
+ * SSE2 (every x86-64 has it), else eight at a time in a 64-bit word */
 PyObject *k_count_lines(PyObject *self, PyObject *args) {
     Py_buffer data;
     if (!PyArg_ParseTuple(args, "y*", &data)) return NULL;
@@ -207,6 +212,18 @@ PyObject *k_count_lines(PyObject *self, PyObject *args) {
     Py_ssize_t len = data.len, i = 0, count = 0;
     const uint64_t low7 = 0x7f7f7f7f7f7f7f7fULL, nls = 0x0a0a0a0a0a0a0a0aULL;
     Py_BEGIN_ALLOW_THREADS
+#if defined(__SSE2__)
+    const __m128i nl16 = _mm_set1_epi8('\n'), zero = _mm_setzero_si128();
+    while (i + 16 <= len) {
+        /* up to 255 blocks per byte-wise sum: a match subtracts -1 (0xff) from its lane */
+        __m128i acc = zero;
+        Py_ssize_t stop = i + 16 * 255 < len ? i + 16 * 255 : len;
+        for (; i + 16 <= stop; i += 16)
+            acc = _mm_sub_epi8(acc, _mm_cmpeq_epi8(_mm_loadu_si128((const __m128i *)(p + i)), nl16));
+        __m128i sums = _mm_sad_epu8(acc, zero);   /* the two halves' byte sums */
+        count += (Py_ssize_t)(_mm_cvtsi128_si64(sums) + _mm_cvtsi128_si64(_mm_unpackhi_epi64(sums, sums)));
+    }
+#endif
     while (i + 8 <= len) {
         /* up to 255 words per byte-wise sum: each byte of acc counts to at most 255 */
         uint64_t acc = 0;
