@@ -70,9 +70,9 @@ at_signal_exit(remove_temporary_files)
 
 def _create_temporary(directory: str, name: str) -> tuple[int, str]:
     """``(fd, path)`` of a new file ``.<name>.<8 random letters>.tmp`` in ``directory``
-    (and in ``_LIVE``), created exclusively with mode 0o600 -- what ``tempfile.mkstemp`` does, without
-    importing tempfile, which brings shutil, bz2, lzma and random (~4 ms of every
-    command run with ``-o``).
+    (and in ``_LIVE``), created exclusively with mode 0o600 -- what ``tempfile.mkstemp``
+    does, without importing tempfile, which brings shutil, bz2, lzma and random (~4 ms
+    of every command run with ``-o``).
 
     Examples
     --------

@@ -9,9 +9,10 @@ Conventions
   file order.  Two worker threads process consecutive chunks (at most three in
   flight); reading, writing, ``report`` and ``PointSink.emit`` stay in the
   calling thread.  An input of one chunk is processed in the calling thread
-  (no threads started, ``concurrent.futures`` not imported: start-up).  With ``processes=True`` (the CLI) on the numpy engine and more
-  than 4 MiB of input, the workers are instead processes forked from this one,
-  because ``repr`` and much of numpy's line work hold the GIL.
+  (no threads started, ``concurrent.futures`` not imported: start-up).  With
+  ``processes=True`` (the CLI) on the numpy engine and more than 4 MiB of
+  input, the workers are instead processes forked from this one, because
+  ``repr`` and much of numpy's line work hold the GIL.
 - Paths, tried in order, all giving identical bytes: the compiled path
   (:mod:`rotcli.io.compiled`, the C kernel, when built and not disabled by
   ``ROTCLI_ENGINE=numpy``), the numpy path

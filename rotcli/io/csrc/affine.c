@@ -218,10 +218,13 @@ PyObject *k_count_lines(PyObject *self, PyObject *args) {
         /* up to 255 blocks per byte-wise sum: a match subtracts -1 (0xff) from its lane */
         __m128i acc = zero;
         Py_ssize_t stop = i + 16 * 255 < len ? i + 16 * 255 : len;
-        for (; i + 16 <= stop; i += 16)
-            acc = _mm_sub_epi8(acc, _mm_cmpeq_epi8(_mm_loadu_si128((const __m128i *)(p + i)), nl16));
+        for (; i + 16 <= stop; i += 16) {
+            __m128i block = _mm_loadu_si128((const __m128i *)(p + i));
+            acc = _mm_sub_epi8(acc, _mm_cmpeq_epi8(block, nl16));
+        }
         __m128i sums = _mm_sad_epu8(acc, zero);   /* the two halves' byte sums */
-        count += (Py_ssize_t)(_mm_cvtsi128_si64(sums) + _mm_cvtsi128_si64(_mm_unpackhi_epi64(sums, sums)));
+        count += (Py_ssize_t)(_mm_cvtsi128_si64(sums) +
+                              _mm_cvtsi128_si64(_mm_unpackhi_epi64(sums, sums)));
     }
 #endif
     while (i + 8 <= len) {

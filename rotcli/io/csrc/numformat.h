@@ -1,5 +1,6 @@
-/* Number formatting equal to repr() and '%.Nf' -- part of numtext.h, which includes it after the definitions
- * both parts share (its header comment states the exactness contract). */
+/* Number formatting equal to repr() and '%.Nf' -- part of numtext.h, which
+ * includes it after the definitions both parts share (its header comment
+ * states the exactness contract). */
 
 #ifndef ROTCLI_NUMFORMAT_H
 #define ROTCLI_NUMFORMAT_H

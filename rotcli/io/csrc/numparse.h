@@ -1,5 +1,6 @@
-/* Number parsing equal to float() -- part of numtext.h, which includes it after the definitions
- * both parts share (its header comment states the exactness contract). */
+/* Number parsing equal to float() -- part of numtext.h, which includes it
+ * after the definitions both parts share (its header comment states the
+ * exactness contract). */
 
 #ifndef ROTCLI_NUMPARSE_H
 #define ROTCLI_NUMPARSE_H
