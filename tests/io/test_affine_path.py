@@ -141,3 +141,18 @@ def test_declined_chunks_take_the_other_paths():
         ref = run(data, steps, path="slow")
         assert fused[0] == ref[0] and fused[1] == ref[1], bad
         assert "affine_chunks" not in fused[2]
+
+
+def test_lines_of_every_length_around_the_newline_search_blocks():
+    """The newline is looked for 16 bytes at a time in a line's first 64, then by memchr:
+    lines of 5 to 140 bytes (the id pads them), LF and CRLF, the last line without one."""
+    steps = AffineSteps(Rotation.from_opk([1.2, -0.7, 35.5]).as_matrix(),
+                        post=np.array([-500000.0, -4250000.0, 0.0]))
+    lines = [f"{'P' * (n % 97)},{500000 + n / 8},{4250000 - n / 4},{n % 50}.5" for n in range(400)]
+    for end in ("\n", "\r\n"):
+        data = (end.join(lines) + end + "Q,1,2,3").encode()
+        for precision in (None, 6):
+            fused = run(data, steps, precision=precision, chunk=1 << 12)
+            ref = run(data, steps, precision=precision, path="slow")
+            assert fused[0] == ref[0] and fused[1] == ref[1]
+            assert fused[2].get("affine_chunks", 0) > 0

@@ -38,6 +38,19 @@ static inline void copy_short(char *dst, const char *src, Py_ssize_t n, const ch
     else memcpy(dst, src, (size_t)n);
 }
 
+/* The first b"\n" in [p, end) (there is one: the chunk ends with it): in the
+ * first 64 bytes 16 at a time (a point line is short: no call), then memchr. */
+static inline const char *find_newline(const char *p, const char *end) {
+#if defined(__SSE2__)
+    const __m128i nl16 = _mm_set1_epi8('\n');
+    for (int block = 0; block < 4 && p + 16 <= end; block++, p += 16) {
+        int hits = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128((const __m128i *)p), nl16));
+        if (hits) return p + __builtin_ctz((unsigned)hits);
+    }
+#endif
+    return memchr(p, '\n', (size_t)(end - p));
+}
+
 /* Lines from job->ls on into out[0, cap), without the GIL. */
 static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
     const char *buf = job->buf;
@@ -52,7 +65,7 @@ static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
     double x[MAXK], y[MAXK];
     while (job->ls < L) {
         Py_ssize_t ls = job->ls;
-        const char *nlp = memchr(buf + ls, '\n', (size_t)(L - ls));
+        const char *nlp = find_newline(buf + ls, buf + L);
         Py_ssize_t nl = nlp - buf;
         Py_ssize_t le = (nl > ls && buf[nl - 1] == '\r') ? nl - 1 : nl;
         Py_ssize_t i = ls;
