@@ -39,13 +39,12 @@ from rotcli.geodesy.attitude import (
     meridian_convergence,
     opk_to_ypr,
     positions_to_crs,
-    projected_crs,
     world_from_navigation,
     ypr_matrix,
     ypr_to_gimbal,
     ypr_to_opk,
 )
-from rotcli.geodesy.crs import parse_crs, reproject, transformer
+from rotcli.geodesy.crs import parse_crs, projected_crs, reproject, transformer
 from rotcli.geodesy.enu import enu_matrix, from_enu, to_enu
 from rotcli.geodesy.operations import (
     Operation,

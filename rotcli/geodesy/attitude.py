@@ -98,14 +98,14 @@ import pyproj
 from pyproj.exceptions import CRSError, ProjError
 
 from rotcli.errors import DataError, RotcliWarning
-from rotcli.geodesy.crs import _one_line, parse_crs, reproject
+from rotcli.geodesy.crs import _one_line, parse_crs, projected_crs, reproject
 from rotcli.math.euler import (canonical_ypr, gimbal_to_ypr, matrix_to_ypr, ypr_matrix,
                                ypr_to_gimbal)
 from rotcli.math.opk import matrix_to_opk, opk_to_matrix, sin_cos
 
 __all__ = [  # ypr/gimbal functions re-exported from rotcli.math.euler, where they live
     "C_BB", "SWAP_NED_ENU", "ypr_matrix", "matrix_to_ypr", "gimbal_to_ypr", "ypr_to_gimbal",
-    "canonical_ypr", "world_from_navigation", "projected_crs", "positions_to_crs",
+    "canonical_ypr", "world_from_navigation", "positions_to_crs",
     "meridian_convergence", "ypr_to_opk", "opk_to_ypr", "camera_opk_from_ypr",
     "camera_ypr_from_opk", "camera_opk_from_gimbal", "camera_gimbal_from_opk",
 ]
@@ -212,32 +212,6 @@ def opk_to_ypr(opk, convergence) -> tuple[np.ndarray, np.ndarray]:
     bad = ~(np.all(np.isfinite(a), axis=1) & np.isfinite(g))
     ypr[bad] = np.nan
     return ypr, locked & ~bad
-
-
-def projected_crs(crs, *, option: str = "--crs") -> pyproj.CRS:
-    """The projected (map) CRS of ``crs`` (the horizontal part of a compound CRS).
-
-    Raises
-    ------
-    rotcli.errors.DataError
-        Unknown CRS, or not a projected CRS (ΩΦΚ need map grid axes).
-
-    Examples
-    --------
-    >>> projected_crs("EPSG:32633+5773").name
-    'WGS 84 / UTM zone 33N'
-    """
-    parsed = parse_crs(crs, option=option)
-    horizontal = parsed
-    if parsed.is_compound:
-        horizontal = next((c for c in parsed.sub_crs_list if c.is_projected), None)
-    if horizontal is None or not horizontal.is_projected:
-        raise DataError(
-            f"{parsed.name!r} is not a projected CRS; omega/phi/kappa need a map CRS "
-            "such as a UTM zone (e.g. EPSG:32633)",
-            source=option,
-        )
-    return horizontal
 
 
 @functools.lru_cache(maxsize=16)

@@ -52,7 +52,7 @@ from pyproj.exceptions import CRSError, ProjError
 
 from rotcli.errors import DataError
 
-__all__ = ["parse_crs", "reproject", "transformer"]
+__all__ = ["parse_crs", "projected_crs", "reproject", "transformer"]
 
 
 def _one_line(text: str) -> str:
@@ -91,6 +91,32 @@ def parse_crs(text, *, option: str = "--crs") -> pyproj.CRS:
         return pyproj.CRS.from_user_input(text)
     except CRSError as err:
         raise DataError(f"unknown CRS {text!r}: {_one_line(err)}", source=option) from None
+
+
+def projected_crs(crs, *, option: str = "--crs") -> pyproj.CRS:
+    """The projected (map) CRS of ``crs`` (the horizontal part of a compound CRS).
+
+    Raises
+    ------
+    rotcli.errors.DataError
+        Unknown CRS, or not a projected CRS (ΩΦΚ need map grid axes).
+
+    Examples
+    --------
+    >>> projected_crs("EPSG:32633+5773").name
+    'WGS 84 / UTM zone 33N'
+    """
+    parsed = parse_crs(crs, option=option)
+    horizontal = parsed
+    if parsed.is_compound:
+        horizontal = next((c for c in parsed.sub_crs_list if c.is_projected), None)
+    if horizontal is None or not horizontal.is_projected:
+        raise DataError(
+            f"{parsed.name!r} is not a projected CRS; omega/phi/kappa need a map CRS "
+            "such as a UTM zone (e.g. EPSG:32633)",
+            source=option,
+        )
+    return horizontal
 
 
 @functools.lru_cache(maxsize=64)

@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation as SciRot
 
 from rotcli.errors import DataError, RotcliWarning
+from rotcli.geodesy.crs import projected_crs
 from rotcli.geodesy.attitude import (
     C_BB,
     camera_gimbal_from_opk,
@@ -33,7 +34,6 @@ from rotcli.geodesy.attitude import (
     meridian_convergence,
     opk_to_ypr,
     positions_to_crs,
-    projected_crs,
     world_from_navigation,
     ypr_matrix,
     ypr_to_gimbal,
