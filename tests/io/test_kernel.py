@@ -55,6 +55,12 @@ def hostile_doubles():
     vals += [math.nextafter(1e8, 0), 1e8, 99999999.5, 99999999.99999999, 12345678.123456789,
              math.nextafter(1e7, 0), 1e7 + 0.5]
     rng = np.random.default_rng(5)
+    # every binary exponent of '%.Nf''s 64-bit route (m·2^e, -64 < e < 0) and its edges,
+    # and exact ties there: (2n + 1)/2^s, whose dropped part is exactly one half
+    vals += [math.ldexp(float(m), e) for e in range(-66, 2)
+             for m in rng.integers(2 ** 52, 2 ** 53, 12).tolist() + [2 ** 52, 2 ** 53 - 1]]
+    vals += [(2 * n + 1) / 2.0 ** s for s in range(1, 24)
+             for n in rng.integers(0, 2 ** 20, 12).tolist()]
     vals += rng.integers(0, 2 ** 64, 8000, dtype=np.uint64).view(np.float64).tolist()
     vals += (rng.uniform(-1, 1, 8000) * 10.0 ** rng.integers(-6, 17, 8000)).tolist()
     vals += np.round(rng.uniform(-1e6, 1e6, 5000), 3).tolist()

@@ -226,6 +226,19 @@ ALWAYS_INLINE int fixed(double v, int p, char *buf) {
     /* < 2^128 for p <= 22; one 64 x 64 multiply up to 10^19 */
     u128 num = p <= 19 ? (u128)m * U10[p] : (u128)m * P10[p];
     u128 q;
+    if (e < 0 && e > -64) {
+        /* the common case (|v| >= 2^-11) in 64-bit halves: the same rounding
+         * as below, with shifts known to be under 64 */
+        int sh = -e;
+        uint64_t lo = (uint64_t)num, hi = (uint64_t)(num >> 64);
+        uint64_t add = ((1ULL << (sh - 1)) - 1) + ((lo >> sh) & 1);
+        uint64_t sum = lo + add;
+        hi += sum < lo;
+        if (hi >> sh) return 0;
+        uint64_t Q = (sum >> sh) | (hi << (64 - sh));
+        if (Q == 0) neg = 0;
+        return write_scaled(buf, neg, Q, p);
+    }
     if (e >= 0) {
         if (num != 0 && bitlen128(num) + e > 64) return 0;
         q = num << e;
