@@ -87,14 +87,14 @@ def test_affine_path_is_the_seed_formula_in_python_floats():
     sim = Similarity(Rotation.from_opk([1.2, -0.7, 35.5]), translation=(-5e5, -4.25e6, 10.0),
                      scale=1.0000215)
     r, t = sim.rotation.as_matrix().tolist(), sim.translation.tolist()
+    given = [[float(v) for v in line.split(",")[1:]] for line in text.splitlines()[1:]]
     for precision in (None, 3, 6):
         out, msgs, stats = run(text.encode(), SimilarityMap(sim), precision=precision,
                                columns=None, header=None, chunk=1 << 16)
         assert stats["affine_chunks"] > 5 and stats["slow_chunks"] == 0
         lines = out.decode().splitlines()
         assert lines[0] == "id,x,y,z"
-        for i, line in enumerate(lines[1:]):
-            x = [float(v) for v in text.splitlines()[i + 1].split(",")[1:]]
+        for i, (line, x) in enumerate(zip(lines[1:], given, strict=True)):
             want = [repr(v) if precision is None else "%.*f" % (precision, v)
                     for v in seed_formula(r, t, sim.scale, x)]
             assert line == ",".join([f"P{i}"] + want)
@@ -156,3 +156,4 @@ def test_lines_of_every_length_around_the_newline_search_blocks():
             ref = run(data, steps, precision=precision, path="slow")
             assert fused[0] == ref[0] and fused[1] == ref[1]
             assert fused[2].get("affine_chunks", 0) > 0
+
