@@ -157,3 +157,18 @@ def test_lines_of_every_length_around_the_newline_search_blocks():
             assert fused[0] == ref[0] and fused[1] == ref[1]
             assert fused[2].get("affine_chunks", 0) > 0
 
+
+@pytest.mark.parametrize("piece", [(0, -1, 99), (0, -3, 2), (1, 3, 0), (1, -1, 0), (5, 0, 0)])
+def test_a_piece_out_of_range_is_refused_not_read(piece):
+    """The kernel checks the plan's pieces once (cuts of the fields read, or the line's
+    two ends; values of the rows mapped) before it indexes with them per row."""
+    from rotcli.io import _kernel
+
+    good = np.array([0, -1, -2], np.int32)          # the whole line, untouched
+    args = [b"1,2,3\n", ord(","), 0, np.array([0, 1, 2], np.int32), 2, -1, None,
+            np.eye(3).tobytes(), 3, b"", 1.0, 0, b"", -1, ord(",")]
+    args[6] = good
+    assert _kernel.affine(*args) == (b"1,2,3\n", 1)
+    args[6] = np.array(piece, np.int32)
+    with pytest.raises(ValueError, match="piece"):
+        _kernel.affine(*args)

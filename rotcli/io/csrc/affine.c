@@ -22,6 +22,7 @@ typedef struct {
     const char *buf;
     Py_ssize_t L;
     int k, m, npc, divide, precision, dc;
+    int ends;            /* f[ends], f[ends + 1]: this line's start and end (after its b"\n") */
     char sep;
     const int32_t *cols, *pc;
     const double *M, *pre, *post;
@@ -56,31 +57,35 @@ static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
     const char *buf = job->buf;
     const Py_ssize_t L = job->L;
     const int k = job->k, m = job->m;
-    const int64_t *f = job->fl.f;
+    int64_t *f = job->fl.f;
     const uint8_t *got = job->fl.got;
     const double *fv = job->fl.fv, *pre = job->pre, *post = job->post, *M = job->M;
     const double scale = job->scale;
     const int divide = job->divide, precision = job->precision, npc = job->npc;
     const int32_t *cols = job->cols, *pc = job->pc;
+    const int dc = job->dc, ends = job->ends;
+    const char sep = job->sep, dsep = job->fl.dsep;
     double x[MAXK], y[MAXK];
-    while (job->ls < L) {
-        Py_ssize_t ls = job->ls;
+    /* the progress in locals (the byte stores below may alias *job), kept in
+     * *job when this returns */
+    Py_ssize_t ls = job->ls, pv = job->pv, olen = job->olen, n = job->n;
+    int status = AFF_DONE;
+    while (ls < L) {
         const char *nlp = find_newline(buf + ls, buf + L);
         Py_ssize_t nl = nlp - buf;
         Py_ssize_t le = (nl > ls && buf[nl - 1] == '\r') ? nl - 1 : nl;
         Py_ssize_t i = ls;
         while (i < le && (buf[i] == ' ' || buf[i] == '\t')) i++;
         if ((le > ls && buf[ls] == '#') || i == le) {   /* comment or blank: passthrough */
-            job->ls = nl + 1;
+            ls = nl + 1;
             continue;
         }
-        if (!split_fields(&job->fl, ls, le)) return AFF_DECLINED;
+        if (!split_fields(&job->fl, ls, le)) { status = AFF_DECLINED; goto stop; }
         for (int c = 0; c < k; c++) {
             const int32_t col = cols[c];
             if (got[col]) x[c] = fv[col];
-            else if (parse_number(buf + f[4 * col + 2], buf + f[4 * col + 3], job->fl.dsep, &x[c])
-                     != NUM_OK)
-                return AFF_DECLINED;
+            else if (parse_number(buf + f[4 * col + 2], buf + f[4 * col + 3], dsep, &x[c])
+                     != NUM_OK) { status = AFF_DECLINED; goto stop; }
             if (pre) x[c] = x[c] - pre[c];
         }
         for (int r = 0; r < m; r++) {   /* the order of rotcli.math.steps */
@@ -93,36 +98,44 @@ static int affine_lines(AffineJob *job, char *out, Py_ssize_t cap) {
         }
         /* the lines since the last row, then this row by the pieces */
         /* + 16: copy_short may write that far past the text */
-        if (job->olen + (nl + 1 - job->pv) + (Py_ssize_t)m * SLOT + npc + 16 > cap)
-            return AFF_FULL;
-        char *w = out + job->olen;
-        if (ls > job->pv) memcpy(w, buf + job->pv, (size_t)(ls - job->pv));
-        w += ls - job->pv;
+        if (olen + (nl + 1 - pv) + (Py_ssize_t)m * SLOT + npc + 16 > cap) {
+            status = AFF_FULL;
+            goto stop;
+        }
+        char *w = out + olen;
+        f[ends] = ls;           /* the cuts -1 and -2 of the pieces */
+        f[ends + 1] = nl + 1;
+        if (ls > pv) memcpy(w, buf + pv, (size_t)(ls - pv));
+        w += ls - pv;
         for (int q = 0; q < npc; q++) {
             int kind = pc[3 * q], a = pc[3 * q + 1], b = pc[3 * q + 2];
             if (kind == 0) {
-                Py_ssize_t sa = a == -1 ? ls : a == -2 ? nl + 1 : f[a];
-                Py_ssize_t sb = b == -1 ? ls : b == -2 ? nl + 1 : f[b];
+                Py_ssize_t sa = f[a], sb = f[b];   /* a cut, or the line's ends above */
                 copy_short(w, buf + sa, sb - sa, buf + L);
                 w += sb - sa;
             } else if (kind == 1) {
                 int len = format_value(y[a], precision, w);
-                if (len == 0) return AFF_DECLINED;
-                if (job->dc) for (int t = 0; t < len; t++) if (w[t] == '.') w[t] = ',';
+                if (len == 0) { status = AFF_DECLINED; goto stop; }
+                if (dc) for (int t = 0; t < len; t++) if (w[t] == '.') w[t] = ',';
                 w += len;
             } else {
-                *w++ = job->sep;
+                *w++ = sep;
             }
         }
-        job->olen = w - out;
-        job->pv = job->ls = nl + 1;
-        job->n++;
+        olen = w - out;
+        pv = ls = nl + 1;
+        n++;
     }
-    if (job->olen + (L - job->pv) > cap) return AFF_FULL;
-    memcpy(out + job->olen, buf + job->pv, (size_t)(L - job->pv));
-    job->olen += L - job->pv;
-    job->pv = L;
-    return AFF_DONE;
+    if (olen + (L - pv) > cap) {
+        status = AFF_FULL;
+    } else {
+        memcpy(out + olen, buf + pv, (size_t)(L - pv));
+        olen += L - pv;
+        pv = L;
+    }
+stop:
+    job->ls = ls; job->pv = pv; job->olen = olen; job->n = n;
+    return status;
 }
 
 /* affine(data, delim, decimal_comma, columns, need, max_fields, pieces, matrix, m,
@@ -168,14 +181,34 @@ PyObject *k_affine(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "affine: bad matrix, offsets or column count");
         goto done;
     }
-    size_t nfield = (size_t)job.fl.need + 1;
-    job.fl.f = malloc((sizeof(int64_t) * 4 + sizeof(double) + 2) * nfield);
+    /* one block: the cuts (4 per field, then the line's two ends), the values,
+     * the pieces with the ends' cuts -1 and -2 made indices of f, the flags */
+    size_t nfield = (size_t)job.fl.need + 1, npc = (size_t)job.npc;
+    job.fl.f = malloc(sizeof(int64_t) * (4 * nfield + 2) + sizeof(double) * nfield +
+                      sizeof(int32_t) * 3 * npc + 2 * nfield);
     if (!job.fl.f) { PyErr_NoMemory(); goto done; }
-    job.fl.fv = (double *)(job.fl.f + 4 * nfield);
-    uint8_t *isc = (uint8_t *)(job.fl.fv + nfield);
+    job.ends = (int)(4 * nfield);
+    job.fl.fv = (double *)(job.fl.f + 4 * nfield + 2);
+    int32_t *pieces = (int32_t *)(job.fl.fv + nfield);
+    uint8_t *isc = (uint8_t *)(pieces + 3 * npc);
     job.fl.isc = isc;
     job.fl.got = isc + nfield;
     memset(isc, 0, 2 * nfield);
+    for (size_t q = 0; q < 3 * npc; q += 3) {
+        int32_t kind = job.pc[q], a = job.pc[q + 1], b = job.pc[q + 2];
+        int ok = kind == 2 || (kind == 1 && a >= 0 && a < job.m);
+        if (kind == 0) {
+            a = a == -1 ? job.ends : a == -2 ? job.ends + 1 : a;
+            b = b == -1 ? job.ends : b == -2 ? job.ends + 1 : b;
+            ok = a >= 0 && a <= job.ends + 1 && b >= 0 && b <= job.ends + 1;
+        }
+        if (!ok) {
+            PyErr_SetString(PyExc_ValueError, "affine: a piece's kind, cut or value is out of range");
+            goto done;
+        }
+        pieces[q] = kind; pieces[q + 1] = a; pieces[q + 2] = b;
+    }
+    job.pc = pieces;
     for (int c = 0; c < job.k; c++) {
         if (job.cols[c] < 0 || job.cols[c] > job.fl.need) {
             PyErr_SetString(PyExc_ValueError, "affine: a column past `need`");
