@@ -119,7 +119,8 @@ def test_inverse_two_d_whitespace_crlf_and_decimal_comma():
 
 
 def test_output_longer_than_the_buffer_guess():
-    """Short inputs, long outputs: the kernel grows its bytes object (1.5× + 4 KiB)."""
+    """Short inputs, long outputs: the kernel grows its bytes object (first 2× + 4 KiB
+    without a precision, as here)."""
     data = "".join(f"{i % 10},{i % 7},{i % 3}\n" for i in range(50000)).encode()
     steps = AffineSteps(np.array([[1 / 3, 2 / 7, 1e-3], [-1 / 9, 1 / 11, 5.0], [0.1, 0.2, 0.3]]),
                         post=np.array([1e6 / 7, -1 / 13, 0.0]))

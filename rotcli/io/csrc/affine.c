@@ -150,7 +150,8 @@ stop:
  * as parse(), plus any number parse() would leave to float() and any value
  * the kernel's formatter leaves to Python): the two-step paths take the chunk.
  * The output is written straight into the bytes object returned (grown with
- * the GIL when a chunk's text gets longer than 1.5 times its input). */
+ * the GIL when a chunk's text gets longer than 1.5 times its input, twice
+ * it without a precision). */
 PyObject *k_affine(PyObject *self, PyObject *args) {
     Py_buffer data, colb, pieceb, matb, preb, postb;
     AffineJob job;
@@ -223,7 +224,10 @@ PyObject *k_affine(PyObject *self, PyObject *args) {
         Py_INCREF(result);
         goto done;
     }
-    Py_ssize_t cap = L + L / 2 + 4096;
+    /* room for the text at once, mostly: shortest round-trip texts of computed
+     * values have ~17 digits (a point file's ~1.6 times its input), fixed
+     * decimals seldom more than 1.5 times (growing costs a copy of the output) */
+    Py_ssize_t cap = (job.precision < 0 ? 2 * L : L + L / 2) + 4096;
     out = PyBytes_FromStringAndSize(NULL, cap);
     while (out) {
         char *obuf = PyBytes_AS_STRING(out);
