@@ -17,13 +17,14 @@ usual, and the ``with`` blocks of :mod:`rotcli.io.atomic` clean up.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import sys
 from typing import Callable
 
 __all__ = ["guard_cli_startup", "running_as_command", "at_signal_exit", "signals_deferred",
-           "signals_raise", "SIGNALS"]
+           "signals_raise", "SIGNALS", "GC_YOUNG_THRESHOLD"]
 
 #: The signals that end the command like Ctrl-C.
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -121,10 +122,21 @@ def _exit_now(signum, frame):
     os._exit(128 + signum)
 
 
+#: The command's first GC generation threshold (Python's default is 700): a one-shot
+#: command allocates some 35 000 objects while it imports numpy, click and its own
+#: modules, which cost it ~50 young and ~5 older collections, none of which frees much
+#: (2.3 % of ``rotcli convert --opk 1 2 3 --to quat``'s instructions, by callgrind).
+#: The older generations keep their defaults, so cyclic garbage is still collected.
+GC_YOUNG_THRESHOLD = 50_000
+
+
 def guard_cli_startup() -> None:
-    """Install the signal handlers when running as the command (see the module docstring)."""
+    """Install the signal handlers when running as the command (see the module docstring),
+    and collect young garbage less often (:data:`GC_YOUNG_THRESHOLD`)."""
     if not running_as_command():
         return
+    _, older, oldest = gc.get_threshold()
+    gc.set_threshold(GC_YOUNG_THRESHOLD, older, oldest)
     for signum in SIGNALS:
         try:
             if signal.getsignal(signum) is not signal.SIG_IGN:   # nohup, a background job

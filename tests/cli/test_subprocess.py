@@ -97,3 +97,20 @@ def test_transform_of_a_csv_loads_no_las_pyproj_or_rich(tmp_path):
     assert header == "x,y,z"
     np.testing.assert_allclose([[float(v) for v in row.split(",")] for row in rows],
                                want + [100, 200, 0], rtol=0, atol=1e-9)
+
+
+def test_the_command_collects_young_garbage_less_often_a_program_does_not():
+    """As the command (here ``python -m rotcli``'s way: argv[0] is "-m" while the package
+    imports), rotcli raises the first GC threshold; imported by a program it leaves the
+    interpreter's settings alone."""
+    code = ("import gc, sys\n"
+            "sys.argv[0] = sys.argv[1]\n"
+            "import rotcli\n"
+            "from rotcli.startup import GC_YOUNG_THRESHOLD\n"
+            "print(gc.get_threshold()[0] == GC_YOUNG_THRESHOLD, gc.get_threshold()[1:])\n")
+    as_command = _run([sys.executable, "-c", code, "-m"])
+    as_library = _run([sys.executable, "-c", code, "myscript.py"])
+    defaults = _run([sys.executable, "-c", "import gc; print(gc.get_threshold()[1:])"])
+    assert as_command.returncode == as_library.returncode == 0, (as_command.stderr, as_library.stderr)
+    assert as_command.stdout.split(" ", 1) == ["True", defaults.stdout]
+    assert as_library.stdout.split(" ", 1) == ["False", defaults.stdout]
