@@ -18,7 +18,7 @@ value
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from rotcli.record import record
 
 __all__ = [
     "RotcliError",
@@ -92,7 +92,7 @@ class DataError(RotcliError, ValueError):
         return prefix + self.message
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Problem:
     """Why a value is not accepted, in words neutral to the caller.
 

@@ -23,12 +23,12 @@ Conventions: :mod:`rotcli.math.helmert` (one place).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 
 import click
 
 from rotcli.cli.orientation import given_orientations, orientation_from_options
 from rotcli.errors import DataError
+from rotcli.record import record
 
 __all__ = ["DATUM_SOURCES", "DATUM_MODIFIERS", "Resolved", "datum_options", "datum_given",
            "resolve_transformation", "as_similarity", "linear_matrix", "proj_text",
@@ -117,7 +117,7 @@ def datum_given(kwargs: dict) -> str | None:
     return f"--{given[0]}" if given else None
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Resolved:
     """The transformation of one run: ``operation`` (Similarity, Helmert or Affine),
     whether it is applied inverted (a ``+inv`` step), and the fixed epoch."""

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import os
 import signal
-from dataclasses import dataclass, field
 
 from rotcli.cli.main import error_text
 from rotcli.errors import DataError
+from rotcli.record import field, record
 
 __all__ = ["Recipe", "JobSpec", "JobResult", "is_las", "run_job", "job_in_worker",
            "worker_start"]
@@ -68,7 +68,7 @@ class Recipe:
         """Change the output LAS header's records (the CRS, say)."""
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class JobSpec:
     """The file options shared by every job of a run."""
 
@@ -77,7 +77,7 @@ class JobSpec:
     file_format: str | None = None
 
 
-@dataclass
+@record
 class JobResult:
     """What one job did (sent back from a worker process)."""
 

@@ -42,7 +42,6 @@ from __future__ import annotations
 import functools
 import math
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 import pyproj
@@ -50,6 +49,7 @@ from pyproj.exceptions import ProjError
 from pyproj.transformer import AreaOfInterest, TransformerGroup
 
 from rotcli.errors import DataError
+from rotcli.record import record
 
 __all__ = [
     "Operation",
@@ -68,7 +68,7 @@ __all__ = [
 _AOI_STEP = 0.1
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Operation:
     """The operation PROJ uses between two CRSs for an area, and whether it is the best.
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 import io
 import os
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
 
 from rotcli.errors import DataError
 from rotcli.io.chunking import CHUNK_SIZE, chunks, engine_paths, run_chunk
@@ -39,6 +38,7 @@ from rotcli.io.records import (DEFAULT_COLUMNS, ColumnEdit, PointFileOptions,
                                open_source)
 from rotcli.io.sink import TransformSink
 from rotcli.io.tally import ReportTally
+from rotcli.record import field, record
 
 __all__ = ["BLOCK_SIZE", "BlockPlan", "BlockOut", "plan_blocks", "count_lines", "run_block",
            "write_blocks"]
@@ -47,7 +47,7 @@ BLOCK_SIZE = 64 << 20
 _PIECE = 1 << 16
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class BlockPlan:
     """The layout, the head bytes and the blocks of one file."""
 
@@ -58,7 +58,7 @@ class BlockPlan:
     blocks: tuple[tuple[int, int], ...]
 
 
-@dataclass
+@record
 class BlockOut:
     """What :func:`run_block` made of one block."""
 

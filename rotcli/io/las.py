@@ -41,7 +41,6 @@ import copy
 import os
 import struct
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,6 +48,7 @@ from rotcli.errors import DataError
 from rotcli.io.atomic import atomic_output, check_not_input
 from rotcli.io.lasoptions import CHUNK_POINTS, LAS_SUFFIXES, LasOptions, is_las_path
 from rotcli.io.quantize import I32, choose_offset, estimated_offsets
+from rotcli.record import record
 
 __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSummary",
            "is_las_path", "require_laspy", "read_header", "process_las"]
@@ -56,7 +56,7 @@ __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "INSTALL_HINT", "LasOptions", "LasSum
 INSTALL_HINT = "LAS/LAZ files need laspy with the lazrs backend: pip install 'rotcli[las]'"
 
 
-@dataclass
+@record
 class LasSummary:
     """What :func:`process_las` did.
 

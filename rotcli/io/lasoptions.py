@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from rotcli.record import record
 
 __all__ = ["LAS_SUFFIXES", "CHUNK_POINTS", "LasOptions", "is_las_path"]
 
@@ -19,7 +19,7 @@ LAS_SUFFIXES = (".las", ".laz")
 CHUNK_POINTS = 1 << 18
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class LasOptions:
     """How a LAS/LAZ file is re-quantised.
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 from rotcli.errors import DataError
 from rotcli.io.lines import (Unterminated, is_blank, is_comment, resolve_columns, sniff_delimiter,
@@ -32,6 +31,7 @@ from rotcli.io.lines import (Unterminated, is_blank, is_comment, resolve_columns
 from rotcli.io.numtext import is_number
 from rotcli.io.plan import EditPlan
 from rotcli.io.records import ColumnEdit, PointFileOptions, check_delimiter
+from rotcli.record import record
 
 __all__ = ["Layout", "Prologue", "read_prologue", "Reader", "PROLOGUE", "MAX_LINE",
            "line_too_long"]
@@ -45,7 +45,7 @@ _BOM = b"\xef\xbb\xbf"
 DECIMAL_COMMA_LIKE = re.compile(rb"[+-]?[0-9]*,[0-9]+")
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Layout:
     """A point file's delimiter, header and columns, and the rules of its data lines.
 
@@ -182,7 +182,7 @@ class Reader:
         return data
 
 
-@dataclass
+@record
 class Prologue:
     """What :func:`read_prologue` found: ``layout`` (None when no column could be
     resolved), the ``head`` bytes to write first, the unread ``rest`` of the buffer,

@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +37,7 @@ from rotcli.errors import DataError
 from rotcli.math.forms import FORMS, FormOptions, from_matrices, to_matrices
 from rotcli.math.rotation import Rotation, Similarity
 from rotcli.math.units import AngleUnit
+from rotcli.record import field, record
 
 __all__ = ["FORMAT_VERSION", "AGREEMENT_TOLERANCE", "MAX_BYTES", "MAX_DEPTH", "Params",
            "read_params", "params_to_json", "write_params"]
@@ -60,7 +60,7 @@ _IGNORED = {"rmse", "max_residual", "points", "rmse_horizontal", "rmse_vertical"
             "redundancy", "std", "outlier_k", "outliers"}
 
 
-@dataclass
+@record
 class Params:
     """A similarity with the extras a parameter file may carry.
 

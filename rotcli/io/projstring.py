@@ -57,7 +57,6 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -66,6 +65,7 @@ from rotcli.math.affine import Affine
 from rotcli.math.helmert import Convention, Helmert, HelmertRates
 from rotcli.math.rotation import Rotation, Similarity
 from rotcli.math.units import from_radians, to_radians
+from rotcli.record import record
 
 __all__ = ["ProjStep", "parse_proj", "to_proj"]
 
@@ -84,7 +84,7 @@ _REFUSED = {
 }
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class ProjStep:
     """One parsed PROJ operation: the transformation and whether the step is ``+inv``."""
 

@@ -18,12 +18,12 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from rotcli.errors import DataError
+from rotcli.record import record
 
 __all__ = ["PointFileOptions", "ColumnEdit", "RowResult", "Summary", "source_name", "open_source",
            "check_delimiter", "DEFAULT_COLUMNS", "GEOGRAPHIC_COLUMNS", "WARN_LIMIT"]
@@ -38,7 +38,7 @@ GEOGRAPHIC_COLUMNS = (("lon", "lat", "h"), ("longitude", "latitude", "height"),
 WARN_LIMIT = 10
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class PointFileOptions:
     """How to read a point file (SPEC §3).
 
@@ -56,7 +56,7 @@ class PointFileOptions:
     skip_invalid: bool = False
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class ColumnEdit:
     """Where the transform's ``m`` output columns go.
 
@@ -81,7 +81,7 @@ class ColumnEdit:
     context: int = 0
 
 
-@dataclass
+@record
 class RowResult:
     """What ``transform`` may return instead of a plain ``(n, m)`` array.
 
@@ -104,7 +104,7 @@ class RowResult:
     notices: Sequence[tuple[np.ndarray, str]] = ()
 
 
-@dataclass
+@record
 class Summary:
     """What :func:`process_points` did.
 

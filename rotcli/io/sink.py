@@ -40,13 +40,13 @@ A sink that counts rows and writes nothing:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from rotcli.io.layout import Layout
 from rotcli.io.records import RowResult
 from rotcli.math.steps import AffineSteps, PointMap
+from rotcli.record import field, record
 
 __all__ = ["ChunkRows", "ChunkOut", "PointSink", "TransformSink"]
 
@@ -88,7 +88,7 @@ class ChunkRows:
         raise NotImplementedError
 
 
-@dataclass
+@record
 class ChunkOut:
     """What a sink makes of one chunk.
 

@@ -25,7 +25,6 @@ PointTable
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,11 +35,12 @@ from rotcli.io.records import DEFAULT_COLUMNS, PointFileOptions, source_name
 from rotcli.io.sink import ChunkOut, ChunkRows, PointSink
 from rotcli.io.lines import column_number, column_position, unquote
 from rotcli.io.numtext import format_numbers
+from rotcli.record import record
 
 __all__ = ["PointTable", "CollectSink", "read_points", "write_table"]
 
 
-@dataclass
+@record
 class PointTable:
     """Points read by :func:`read_points`.
 

@@ -18,11 +18,10 @@ offset, b
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from rotcli.errors import DataError
+from rotcli.record import record
 
 __all__ = ["Affine"]
 
@@ -30,7 +29,7 @@ __all__ = ["Affine"]
 SIMILARITY_TOLERANCE = 1e-9
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Affine:
     """``X = A·x + b``.
 

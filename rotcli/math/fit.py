@@ -103,8 +103,6 @@ quaternions", J. Opt. Soc. Am. A 4(4), 629–642, 1987.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from rotcli.errors import DataError
@@ -116,6 +114,7 @@ from rotcli.math.fitprep import (
     unit_scale,
     weighted_centre,
 )
+from rotcli.record import field, record
 
 __all__ = [
     "COINCIDENT_RTOL",
@@ -135,7 +134,7 @@ __all__ = [
 RANK_RTOL = 1e-6
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class SimilarityFit:
     """Result of :func:`fit_similarity`: ``X ≈ T + s·R·x``.
 

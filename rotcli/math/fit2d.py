@@ -41,8 +41,6 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from rotcli.errors import DataError
@@ -53,11 +51,12 @@ from rotcli.math.fitprep import (
     unit_scale,
     weighted_centre,
 )
+from rotcli.record import field, record
 
 __all__ = ["PlaneFit", "fit_plane_similarity"]
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class PlaneFit:
     """Result of :func:`fit_plane_similarity`: ``X ≈ T + s·R(α)·x`` in the plane.
 

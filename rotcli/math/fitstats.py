@@ -51,12 +51,11 @@ True
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from rotcli.math.fitprep import unit_scale
 from rotcli.math.opk import matrix_to_opk
+from rotcli.record import field, record
 
 __all__ = ["FitStatistics", "OUTLIER_K", "similarity_statistics", "plane_statistics"]
 
@@ -64,7 +63,7 @@ __all__ = ["FitStatistics", "OUTLIER_K", "similarity_statistics", "plane_statist
 OUTLIER_K = 3.0
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class FitStatistics:
     """Precision of a fitted similarity (module docstring).
 

@@ -51,13 +51,13 @@ Examples
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from rotcli.errors import DataError, GimbalLockWarning, Problem, RenormalizedWarning
 from rotcli.math.units import AngleUnit
+from rotcli.record import field, record
 
 __all__ = ["Form", "Family", "FormOptions", "Problem", "Decoded", "Converted", "FORMS", "FAMILIES",
            "ALL_FORMS", "MODIFIERS", "get_form", "form_names", "form_of_columns", "to_matrices", "from_matrices",
@@ -73,7 +73,7 @@ MODIFIERS = {
 }
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class FormOptions:
     """The modifiers of one conversion (None units: each form's own default)."""
 
@@ -92,7 +92,7 @@ class FormOptions:
         return AngleUnit(self.out_units or self.units or form.default_units)
 
 
-@dataclass
+@record
 class Decoded:
     """What :meth:`Form.decode` gives: matrices (n, 3, 3), the invalid mask,
     the problem of row i, and warnings ``(mask, text, category)`` for valid rows."""
@@ -103,7 +103,7 @@ class Decoded:
     warnings: list = field(default_factory=list)
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Form:
     """One rotation form: its names, width, modifiers, decoder and encoder."""
 
@@ -153,7 +153,7 @@ class Form:
         return np.reshape(values, (len(matrices), self.width)) + 0.0, locked
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Family:
     """Forms named ``NAME:ARG`` (``euler:ZYX``), made on demand by ``maker(arg)``;
     on the command line ``--NAME ARG V1 … Vwidth`` (``--euler SEQ A B C``)."""
@@ -266,7 +266,7 @@ def from_matrices(form: Form | str, matrices, options: FormOptions = FormOptions
     return values, locked
 
 
-@dataclass
+@record
 class Converted:
     """Rows converted from one form to others: values (n, Σ widths), the
     invalid mask and problem of row i of the source, and warnings

@@ -83,12 +83,12 @@ centimetre: 3657660.78, 255778.43, 5201387.75; PROJ gives the same as here):
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, replace
 
 import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.math.opk import opk_to_matrix
+from rotcli.record import record, replace
 
 __all__ = ["Convention", "Helmert", "HelmertRates", "helmert_matrix"]
 
@@ -168,7 +168,7 @@ def helmert_matrix(rotation, convention: Convention | str, *, small_angle: bool 
     return m
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class HelmertRates:
     """Per-year rates of a time-dependent Helmert transformation.
 
@@ -192,7 +192,7 @@ class HelmertRates:
         object.__setattr__(self, "scale", _scalar(self.scale, "rate scale"))
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Helmert:
     """A 7-parameter (or, with rates, 15-parameter) Helmert transformation.
 

@@ -39,9 +39,9 @@ similarity
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
+
+from rotcli.record import field, record
 
 __all__ = ["CAMERA_AXES", "AXES_FLIP", "Poses", "axes_to_photo", "photo_to_axes"]
 
@@ -100,7 +100,7 @@ def _names(names, n: int) -> np.ndarray:
     return out
 
 
-@dataclass
+@record
 class Poses:
     """N camera poses: ``names``, camera→world ``rotation`` (photo axes), ``center``.
 

@@ -13,17 +13,16 @@ rotation
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.math.steps import AffineSteps, PointMap
+from rotcli.record import field, record
 
 __all__ = ["Similarity", "SimilarityMap"]
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Similarity:
     """``X = T + s·R·x`` (forward) and ``x = Rᵀ·(X − T)/s`` (inverse).
 
@@ -133,7 +132,7 @@ class Similarity:
         return out
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class SimilarityMap(PointMap):
     """``similarity.apply(values, inverse=inverse)`` as a :class:`~rotcli.math.steps.PointMap`
     (nan/inf coordinates give nan/inf without numpy warnings).

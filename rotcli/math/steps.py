@@ -35,9 +35,9 @@ post, b
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from rotcli.record import record
 
 __all__ = ["AffineSteps", "PointMap", "matrix_product"]
 
@@ -84,7 +84,7 @@ class PointMap:
         return None
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class AffineSteps(PointMap):
     """``y = ((M·(x − a)) ∘ s) + b`` in the order of the module conventions.
 

@@ -5,12 +5,11 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from dataclasses import dataclass
-
 from rotcli.cli.batch import run_points
 from rotcli.cli.jobs import Recipe
 from rotcli.cli.options import common_options, many_files_options, operation_options
 from rotcli.io import GEOGRAPHIC_COLUMNS
+from rotcli.record import record
 
 __all__ = ["enu", "EnuRecipe"]
 
@@ -28,7 +27,7 @@ Examples:
 ENU_COLUMNS = (("e", "n", "u"), ("east", "north", "up"))
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class EnuRecipe(Recipe):
     """Points of one file to the local east-north-up frame at ``origin`` (or back)."""
 

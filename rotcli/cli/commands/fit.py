@@ -76,7 +76,7 @@ def fit(source, target, id_column, by_order, no_scale, weights_column, target_co
     and each point's residual, flagged when a component exceeds K·σ₀.  Two
     columns (or --2d): the 2-D similarity, redundancy 2n − 4.
     """
-    from dataclasses import replace
+    from rotcli.record import replace
 
     from rotcli.cli.options import point_file_options_from
     from rotcli.io import read_points, source_name

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import click
 
 from rotcli.cli.batch import run_files
 from rotcli.cli.jobs import JobResult, Recipe
 from rotcli.cli.options import common_options, fan_out_options, operation_options, precision_option
 from rotcli.errors import DataError
+from rotcli.record import record
 
 __all__ = ["poses", "convert_pose_file", "PosesRecipe"]
 
@@ -71,7 +70,7 @@ def convert_pose_file(source, output, *, to: str, from_: str | None = None, opti
     return len(poses)
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class PosesRecipe(Recipe):
     """One pose file converted (the fields of :class:`rotcli.io.poses.PoseOptions` but
     ``report``, which is the runner's); picklable for worker processes."""

@@ -5,13 +5,12 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from dataclasses import dataclass
-
 from rotcli.cli.batch import run_points
 from rotcli.cli.jobs import Recipe
 from rotcli.cli.options import common_options, many_files_options, operation_options
 from rotcli.errors import DataError
 from rotcli.io import DEFAULT_COLUMNS, GEOGRAPHIC_COLUMNS
+from rotcli.record import record
 
 __all__ = ["reproject", "ReprojectRecipe"]
 
@@ -27,7 +26,7 @@ Examples:
 """
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class ReprojectRecipe(Recipe):
     """pyproj from one CRS to another (always x/y = east/north) on the points of one file."""
 
@@ -72,7 +71,7 @@ class ReprojectRecipe(Recipe):
     def bind_las(self, report, header, source: str):
         """--from-crs, or the file's CRS record when it is not given (and a warning when
         the two differ)."""
-        from dataclasses import replace
+        from rotcli.record import replace
 
         from rotcli.geodesy import parse_crs
         from rotcli.geodesy.lascrs import las_crs

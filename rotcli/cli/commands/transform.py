@@ -5,8 +5,6 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from dataclasses import dataclass
-
 from rotcli.cli.batch import run_points
 from rotcli.cli.datum import datum_given, datum_options, resolve_transformation
 from rotcli.cli.jobs import Recipe
@@ -19,6 +17,7 @@ from rotcli.cli.options import (
 from rotcli.cli.orientation import modifiers_used, orientation_form, refuse_unused
 from rotcli.errors import DataError
 from rotcli.math.forms import MODIFIERS
+from rotcli.record import record
 
 __all__ = ["transform", "TransformRecipe"]
 
@@ -39,7 +38,7 @@ Examples:
 """
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class TransformRecipe(Recipe):
     """X = T + s·R·x (or the inverse) on the points of one file."""
 
@@ -65,7 +64,7 @@ class TransformRecipe(Recipe):
                             source=source)
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class DatumRecipe(Recipe):
     """A Helmert or affine transformation (rotcli.math.helmert / affine) on 3-D points,
     with the epoch fixed or, with ``epoch_column``, read per point as a 4th column."""

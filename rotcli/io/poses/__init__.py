@@ -138,7 +138,7 @@ def write_poses(poses, output, fmt: str, options: PoseOptions = PoseOptions()) -
     if fmt not in FORMATS:
         raise DataError(f"unknown pose format {fmt!r} (known: {', '.join(FORMATS)})")
     if options.output_name is None and isinstance(output, (str, os.PathLike)) and output != "-":
-        from dataclasses import replace
+        from rotcli.record import replace
 
         options = replace(options, output_name=os.fspath(output))
     data = FORMATS[fmt].write(poses, options)

@@ -20,18 +20,18 @@ Conventions
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from rotcli.errors import DataError
 from rotcli.io.numtext import format_numbers
+from rotcli.record import field, record
 
 __all__ = ["PoseFormat", "PoseOptions", "numbers", "number_columns", "parse_float",
            "drop_invalid", "decode_rotations", "text_lines"]
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class PoseOptions:
     """How pose files are read and written.
 
@@ -58,7 +58,7 @@ class PoseOptions:
     delimiter: str | None = None
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class PoseFormat:
     """One pose-file format of the registry.
 

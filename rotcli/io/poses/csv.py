@@ -116,7 +116,7 @@ def read(data: bytes, source: str, options: PoseOptions) -> Poses:
         raise DataError(f"no name column in the header (one of {', '.join(NAME_COLUMNS)})",
                         source=source)
     pos = [header[i] for i in layout.columns]
-    from dataclasses import replace
+    from rotcli.record import replace
 
     popts = replace(popts, columns=tuple(pos) + rot_names, skip_invalid=options.skip_invalid)
     table = read_points(io.BytesIO(data), options=popts, dims=(3 + form.width,),
