@@ -9,7 +9,8 @@ Conventions
   file order.  Two worker threads process consecutive chunks (at most three in
   flight); reading, writing, ``report`` and ``PointSink.emit`` stay in the
   calling thread.  An input of one chunk is processed in the calling thread
-  (no threads started, ``concurrent.futures`` not imported: start-up).  With
+  (no threads started: start-up); the threads are :mod:`rotcli.io.threads`
+  (not ``concurrent.futures``, whose import is ~4 % of a 1 M-point run).  With
   ``processes=True`` (the CLI) on the numpy engine and more than 4 MiB of
   input, the workers are instead processes forked from this one, because
   ``repr`` and much of numpy's line work hold the GIL.
@@ -128,8 +129,7 @@ class _Run:
         if big:   # chunk buffers reused, not faulted in afresh (rotcli.io.malloc)
             tune_malloc()
         if not self.workers or len(ahead) <= 1:
-            # one chunk (or no workers: profiling, debugging): no threads, and
-            # a one-shot command does not import concurrent.futures
+            # one chunk (or no workers: profiling, debugging): no threads started
             for chunk, first in itertools.chain(ahead, todo):
                 emit(self.chunk(chunk, first), len(chunk))
         else:
@@ -142,10 +142,8 @@ class _Run:
 
     def _pooled(self, todo, big: bool, emit) -> None:
         """Chunks through worker threads (or forked processes), emitted in order."""
-        from concurrent.futures import BrokenExecutor
-
         pending: deque = deque()
-        pool, submit, depth = self._executor(big=big)
+        pool, submit, depth, broken = self._executor(big=big)
         with pool:
             try:
                 for chunk, first in todo:
@@ -156,7 +154,7 @@ class _Run:
                 while pending:
                     fut, nbytes = pending.popleft()
                     emit(fut.result(), nbytes)
-            except BrokenExecutor:   # a forked worker died (the kernel's OOM killer, say)
+            except broken:   # a forked worker died (the kernel's OOM killer, say)
                 raise DataError("a worker process stopped unexpectedly (out of memory?)",
                                 source=self.name) from None
             finally:   # on an error: do not start the chunks still queued
@@ -164,8 +162,8 @@ class _Run:
                     fut.cancel()
 
     def _executor(self, *, big: bool):
-        """(executor, submit(chunk, first_line) -> Future, chunks in flight):
-        forked processes or threads."""
+        """(pool, submit(chunk, first_line) -> a future, chunks in flight, the errors of
+        a broken pool): forked processes or threads (:mod:`rotcli.io.threads`)."""
         global _FORKED
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
         if (self.processes and big and self.workers and (cores or 1) >= 2
@@ -185,11 +183,14 @@ class _Run:
                     pool = fork_pool(min(cores, 2), self.name)   # started, or a DataError
                 finally:
                     signal.pthread_sigmask(signal.SIG_SETMASK, held)
-                return pool, lambda chunk, line: pool.submit(_chunk_in_worker, chunk, line), 4
-        from concurrent.futures import ThreadPoolExecutor
+                from concurrent.futures import BrokenExecutor
 
-        pool = ThreadPoolExecutor(max_workers=max(self.workers, 1))
-        return pool, lambda chunk, line: pool.submit(self.chunk, chunk, line), 3
+                return (pool, lambda chunk, line: pool.submit(_chunk_in_worker, chunk, line), 4,
+                        BrokenExecutor)
+        from rotcli.io.threads import Workers
+
+        pool = Workers(self.workers)
+        return pool, lambda chunk, line: pool.submit(self.chunk, chunk, line), 3, ()
 
 
 def _pass_through(name, reader, rest, out, size) -> None:

@@ -99,6 +99,29 @@ def test_transform_of_a_csv_loads_no_las_pyproj_or_rich(tmp_path):
                                want + [100, 200, 0], rtol=0, atol=1e-9)
 
 
+def test_transform_of_several_chunks_runs_threads_without_concurrent_futures(tmp_path):
+    # 2-3 MiB: three 1 MiB chunks on two worker threads (rotcli.io.threads), below the
+    # four at which the numpy engine forks processes instead
+    src, dst = tmp_path / "p.csv", tmp_path / "out.csv"
+    pts = np.arange(3 * 45_000, dtype=float).reshape(-1, 3) / 7
+    src.write_text("x,y,z\n" + "".join(f"{a!r},{b!r},{c!r}\n" for a, b, c in pts.tolist()))
+    assert 2 << 20 < src.stat().st_size < 3 << 20
+    code = (
+        "import sys\n"
+        "from rotcli.cli.main import main\n"
+        f"rc = main(['transform', {str(src)!r}, '--opk', '10', '20', '30', '-o', {str(dst)!r}])\n"
+        "import threading\n"
+        "print(rc, 'concurrent' in sys.modules, threading.active_count())\n"
+    )
+    proc = _run([sys.executable, "-c", code])
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["0", "False", "1"]   # and every worker thread joined
+    rows = dst.read_text().splitlines()[1:]
+    want = SciRot.from_euler("XYZ", [10, 20, 30], degrees=True).apply(pts)
+    np.testing.assert_allclose([[float(v) for v in row.split(",")] for row in rows], want,
+                               rtol=0, atol=1e-9)
+
+
 def test_the_command_collects_young_garbage_less_often_a_program_does_not():
     """As the command (here ``python -m rotcli``'s way: argv[0] is "-m" while the package
     imports), rotcli raises the first GC threshold; imported by a program it leaves the
