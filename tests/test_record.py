@@ -167,4 +167,5 @@ def test_a_method_the_class_defines_is_kept():
 
         __hash__ = object.__hash__
 
-    assert repr(Own(1)) == "mine" and Own(1) == Own(2) and hash(Own(1)) != hash(None) is not None
+    assert repr(Own(1)) == "mine" and Own(1) == Own(2)
+    assert Own.__hash__ is object.__hash__   # kept, not made None (eq and not frozen)
