@@ -27,6 +27,8 @@ behaviour (``tests/test_record.py`` checks each against dataclasses):
 - ``__hash__``: of the compared fields when ``eq`` and ``frozen``; none (unhashable)
   when ``eq`` and not ``frozen``; the inherited one when not ``eq``;
 - :func:`replace` makes a copy with some fields changed (through ``__init__``).
+- Not supported (a TypeError, not a silent difference): ``ClassVar``, ``InitVar`` and
+  ``KW_ONLY`` annotations, and the options ``order``, ``slots``, ``kw_only``.
 
 Glossary
 --------
@@ -118,7 +120,12 @@ def replace(obj, **changes):
 
 def _own_fields(cls) -> list[Field]:
     found = []
-    for name in cls.__dict__.get("__annotations__", {}):
+    for name, kind in cls.__dict__.get("__annotations__", {}).items():
+        if any(word in str(kind) for word in ("ClassVar", "InitVar", "KW_ONLY")):
+            # dataclasses would not make these fields; records do not know them at all
+            raise TypeError(f"{cls.__name__}.{name}: ClassVar, InitVar and KW_ONLY are not "
+                            "supported by rotcli.record (a plain class attribute, without "
+                            "an annotation, is not a field)")
         value = cls.__dict__.get(name, MISSING)
         f = value if isinstance(value, Field) else Field(default=value)
         f.name = name

@@ -126,6 +126,14 @@ def test_definition_errors_as_with_dataclasses():
             fld(default=1, default_factory=list)
 
 
+@pytest.mark.parametrize("kind", ["ClassVar[int]", "InitVar[int]", "KW_ONLY"])
+def test_what_records_do_not_support_is_refused(kind):
+    with pytest.raises(TypeError, match="not supported by rotcli.record"):
+        rec.record(type("Odd", (), {"__annotations__": {"a": kind}}))
+    with pytest.raises(TypeError):
+        rec.record(order=True)
+
+
 def test_inheritance_subclass_fields_and_plain_bases():
     class Plain:
         units = "m"          # a plain base's attributes are not fields
