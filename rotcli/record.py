@@ -69,6 +69,11 @@ class Field:
         self.default, self.default_factory = default, default_factory
         self.repr, self.compare = repr, compare
 
+    @property
+    def required(self) -> bool:
+        """Whether ``__init__`` must be given this field (it has no default)."""
+        return self.default is MISSING and self.default_factory is MISSING
+
     def __repr__(self):
         return (f"Field(name={self.name!r}, default={self.default!r}, "
                 f"default_factory={self.default_factory!r}, repr={self.repr}, "
@@ -145,7 +150,7 @@ def _init(self, *args, **kwargs):
     cls = type(self)
     flds = cls.__record_fields__
     if len(args) > len(flds):   # Python's own words, counting self
-        least = 1 + sum(f.default is MISSING and f.default_factory is MISSING for f in flds)
+        least = 1 + sum(f.required for f in flds)
         takes = f"from {least} to {len(flds) + 1}" if least <= len(flds) else f"{least}"
         raise TypeError(f"{cls.__qualname__}.__init__() takes {takes} positional "
                         f"arguments but {len(args) + 1} were given")
@@ -218,10 +223,9 @@ def _make(cls, frozen: bool, eq: bool):
     flds = tuple(inherited.values())
     defaulted = False
     for f in flds:
-        has_default = f.default is not MISSING or f.default_factory is not MISSING
-        if defaulted and not has_default:
+        if defaulted and f.required:
             raise TypeError(f"non-default argument {f.name!r} follows default argument")
-        defaulted = defaulted or has_default
+        defaulted = defaulted or not f.required
     cls.__record_fields__ = flds
     cls.__record_names__ = frozenset(f.name for f in flds)   # for lookups; order: the fields
     own = cls.__dict__
