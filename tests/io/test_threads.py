@@ -33,9 +33,10 @@ def test_an_exception_is_raised_by_result_and_the_other_jobs_still_run():
 
 
 def test_a_queued_job_cancelled_never_runs_a_running_one_finishes():
-    gate, ran = threading.Event(), []
+    gate, started, ran = threading.Event(), threading.Event(), []
 
     def hold(k):
+        started.set()
         gate.wait(5)
         ran.append(k)
         return k
@@ -43,8 +44,7 @@ def test_a_queued_job_cancelled_never_runs_a_running_one_finishes():
     workers = Workers(1)
     with workers:
         first = workers.submit(hold, 0)
-        while first._state != "running":   # the one thread has taken it
-            time.sleep(0.001)
+        assert started.wait(5)             # the one thread has taken it
         queued = [workers.submit(hold, k) for k in (1, 2, 3)]
         assert first.cancel() is False                 # running: not cancelled
         assert [job.cancel() for job in queued[:2]] == [True, True]
