@@ -1,4 +1,5 @@
-"""The first thing ``import rotcli`` runs: how the ``rotcli`` command ends on a signal.
+"""The first thing ``import rotcli`` runs: how the ``rotcli`` command ends on a signal
+(and, as the command, its garbage-collection threshold: :data:`GC_YOUNG_THRESHOLD`).
 
 When rotcli runs as the command (the console script or ``python -m rotcli``),
 SIGINT (Ctrl-C), SIGTERM and SIGHUP end it at once, from the first line of
